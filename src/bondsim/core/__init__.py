@@ -1,0 +1,1 @@
+"""The hub every front end produces and every back end consumes."""

@@ -1,0 +1,93 @@
+"""The flat equation set every front end hands to the structural engine."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import sympy
+
+from .symbols import derivative_symbol, t
+
+__all__ = ["Equation", "EquationSet"]
+
+
+@dataclass(eq=False)
+class Equation:
+    """One equation ``lhs = rhs``.
+
+    Parameters
+    ----------
+    lhs, rhs : sympy.Expr
+        The two sides.
+    origin : str
+        What the equation comes from (an element, a junction, a line), for reports and errors.
+    solve_for : sympy.Symbol, optional
+        The unknown the front end would compute from this equation (a causal bond graph knows
+        it). The engine uses it as its first matching and checks it; it is a hint, not a rule.
+
+    Examples
+    --------
+    >>> e, f, R = sympy.symbols("e f R")
+    >>> Equation(e, R * f, "R:R", solve_for=e).residual
+    -R*f + e
+    """
+
+    lhs: sympy.Expr
+    rhs: sympy.Expr
+    origin: str
+    solve_for: sympy.Symbol | None = None
+
+    @property
+    def residual(self) -> sympy.Expr:
+        return self.lhs - self.rhs
+
+    def __str__(self) -> str:
+        return f"{sympy.sstr(self.lhs)} = {sympy.sstr(self.rhs)}"
+
+
+@dataclass(eq=False)
+class EquationSet:
+    """Equations with the role of every variable in them.
+
+    States are known at every instant; their derivatives and the algebraic variables are the
+    unknowns; inputs and parameters are given.
+
+    Parameters
+    ----------
+    states : list of sympy.Symbol
+        State variables, in the order the System will list them.
+    algebraic : list of sympy.Symbol
+        Unknowns other than the state derivatives.
+    equations : list of Equation
+        As many equations as unknowns (derivatives plus algebraic), unless some are redundant
+        constraints among the states, which the engine finds and eliminates.
+    inputs : list of sympy.Symbol
+    params : dict
+        Parameter symbol -> default value or None.
+    outputs : dict
+        Output symbol -> expression in any of the variables.
+    prefer_dependent : list of sympy.Symbol
+        States to eliminate first when the states are constrained (derivative causality).
+    origins : dict
+        State or algebraic symbol -> what it belongs to, for messages.
+    """
+
+    states: list[sympy.Symbol]
+    algebraic: list[sympy.Symbol]
+    equations: list[Equation]
+    inputs: list[sympy.Symbol] = field(default_factory=list)
+    params: dict[sympy.Symbol, Any] = field(default_factory=dict)
+    outputs: dict[sympy.Symbol, sympy.Expr] = field(default_factory=dict)
+    prefer_dependent: list[sympy.Symbol] = field(default_factory=list)
+    origins: dict[sympy.Symbol, str] = field(default_factory=dict)
+    time: sympy.Symbol = t
+
+    @property
+    def derivatives(self) -> dict[sympy.Symbol, sympy.Symbol]:
+        """State -> the symbol of its time derivative."""
+        return {x: derivative_symbol(x) for x in self.states}
+
+    @property
+    def unknowns(self) -> list[sympy.Symbol]:
+        return [derivative_symbol(x) for x in self.states] + list(self.algebraic)

@@ -1,0 +1,376 @@
+"""The structural engine shared by every front end.
+
+Matching of equations to unknowns, block-lower-triangular (BLT) ordering by Tarjan's strongly
+connected components, algebraic-loop blocks, and the elimination of constrained states (the
+storage a bond graph puts in derivative causality). Solving is substitution in causal order
+with ``xreplace``; ``sympy.solve`` is used only on single equations nonlinear in their unknown.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import networkx as nx
+import sympy
+
+from .equations import Equation, EquationSet
+from .errors import BondsimError, ModelError
+from .symbols import derivative_symbol
+from .system import System
+
+__all__ = ["Block", "Structure", "analyze", "reduce"]
+
+
+@dataclass(frozen=True)
+class Block:
+    """Equations solved together, in causal order; more than one equation is a loop."""
+
+    equations: tuple[int, ...]
+    unknowns: tuple[sympy.Symbol, ...]
+
+    @property
+    def is_loop(self) -> bool:
+        return len(self.equations) > 1
+
+
+@dataclass(frozen=True)
+class Structure:
+    """The result of `analyze`.
+
+    Attributes
+    ----------
+    matching : dict
+        Equation index -> the unknown it is solved for.
+    unmatched_equations : tuple of int
+        Equations left over: constraints among the states (or contradictions).
+    unmatched_unknowns : tuple of sympy.Symbol
+        Unknowns no equation determines.
+    blocks : tuple of Block
+        The matched equations in causal order.
+    """
+
+    matching: dict
+    unmatched_equations: tuple[int, ...]
+    unmatched_unknowns: tuple[sympy.Symbol, ...]
+    blocks: tuple[Block, ...]
+
+    @property
+    def loops(self) -> list[Block]:
+        return [b for b in self.blocks if b.is_loop]
+
+
+def _incidence(eqset: EquationSet) -> list[list[sympy.Symbol]]:
+    unknowns = set(eqset.unknowns)
+    rows = []
+    for eq in eqset.equations:
+        free = sympy.sympify(eq.lhs).free_symbols | sympy.sympify(eq.rhs).free_symbols
+        rows.append(sorted(free & unknowns, key=lambda s: s.name))
+    return rows
+
+
+def _augment(start: int, rows, var_of_eq: dict, eq_of_var: dict) -> bool:
+    """Search an augmenting path from equation `start` (iterative DFS) and flip it."""
+    parent: dict = {}
+    visited: set = set()
+    stack = [(start, iter(rows[start]))]
+    while stack:
+        eq, candidates = stack[-1]
+        for v in candidates:
+            if v in visited:
+                continue
+            visited.add(v)
+            parent[v] = eq
+            owner = eq_of_var.get(v)
+            if owner is None:
+                while True:
+                    eq = parent[v]
+                    previous = var_of_eq.get(eq)
+                    var_of_eq[eq], eq_of_var[v] = v, eq
+                    if eq == start:
+                        return True
+                    v = previous
+            stack.append((owner, iter(rows[owner])))
+            break
+        else:
+            stack.pop()
+    return False
+
+
+def _match(eqset: EquationSet, rows) -> tuple[dict, dict]:
+    var_of_eq: dict = {}
+    eq_of_var: dict = {}
+    for i, eq in enumerate(eqset.equations):
+        v = eq.solve_for
+        if v is not None and v not in eq_of_var and v in rows[i]:
+            var_of_eq[i], eq_of_var[v] = v, i
+    for i in range(len(rows)):
+        if i not in var_of_eq:
+            _augment(i, rows, var_of_eq, eq_of_var)
+    return var_of_eq, eq_of_var
+
+
+def _blt(rows, var_of_eq: dict, eq_of_var: dict) -> tuple[Block, ...]:
+    graph = nx.DiGraph()
+    graph.add_nodes_from(var_of_eq)
+    for i, v in var_of_eq.items():
+        for w in rows[i]:
+            j = eq_of_var.get(w)
+            if j is not None and j != i:
+                graph.add_edge(j, i)
+    dag = nx.condensation(graph)
+    order = nx.lexicographical_topological_sort(dag, key=lambda c: min(dag.nodes[c]["members"]))
+    blocks = []
+    for c in order:
+        members = tuple(sorted(dag.nodes[c]["members"]))
+        blocks.append(Block(members, tuple(var_of_eq[i] for i in members)))
+    return tuple(blocks)
+
+
+def analyze(eqset: EquationSet) -> Structure:
+    """Match equations to unknowns and order them in blocks (no symbolic solving).
+
+    Parameters
+    ----------
+    eqset : EquationSet
+
+    Returns
+    -------
+    Structure
+
+    Examples
+    --------
+    >>> x, a, b = sympy.symbols("x a b")
+    >>> dx = derivative_symbol(x)
+    >>> eqs = [Equation(a, b + x, "e1"), Equation(b, -a, "e2"), Equation(dx, a, "e3")]
+    >>> s = analyze(EquationSet([x], [a, b], eqs))
+    >>> [b.equations for b in s.blocks]
+    [(0, 1), (2,)]
+    """
+    rows = _incidence(eqset)
+    var_of_eq, eq_of_var = _match(eqset, rows)
+    unmatched_eqs = tuple(i for i in range(len(rows)) if i not in var_of_eq)
+    unmatched_vars = tuple(v for v in eqset.unknowns if v not in eq_of_var)
+    return Structure(var_of_eq, unmatched_eqs, unmatched_vars, _blt(rows, var_of_eq, eq_of_var))
+
+
+def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str):
+    """Solve ``lhs = rhs`` for `v`; None when it cannot be done explicitly."""
+    if lhs == v and v not in rhs.free_symbols:
+        return rhs
+    if rhs == v and v not in lhs.free_symbols:
+        return lhs
+    residual = lhs - rhs
+    slope = residual.diff(v)
+    if slope == 0:
+        raise ModelError(f"the equation of {origin}, {lhs} = {rhs}, does not determine {v}")
+    if v not in slope.free_symbols:
+        return -residual.xreplace({v: 0}) / slope
+    if residual.count(v) == 1:
+        try:
+            solutions = sympy.solve(residual, v)
+        except (NotImplementedError, ValueError):
+            solutions = []
+        if len(solutions) == 1:
+            return solutions[0]
+    return None
+
+
+def _solve_loop(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], origins: str):
+    """Solve a loop linear in its unknowns; None when it is nonlinear."""
+    names = set(unknowns)
+    jac = sympy.Matrix([[r.diff(v) for v in unknowns] for r in residuals])
+    if any(entry.free_symbols & names for entry in jac):
+        return None
+    zero = {v: 0 for v in unknowns}
+    rhs = sympy.Matrix([-r.xreplace(zero) for r in residuals])
+    if jac.det() == 0:
+        raise ModelError(f"the algebraic loop through {origins} is singular")
+    solution = jac.LUsolve(rhs)
+    return [sympy.together(s) for s in solution]
+
+
+def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None):
+    """Substitute in causal order; return (solutions, algebraic variables, residuals)."""
+    solution: dict = {}
+    algebraic: list = []
+    residuals: list = []
+    for block in structure.blocks if blocks is None else blocks:
+        eqs = [eqset.equations[i] for i in block.equations]
+        if not block.is_loop:
+            eq, v = eqs[0], block.unknowns[0]
+            lhs, rhs = sympy.sympify(eq.lhs).xreplace(solution), sympy.sympify(eq.rhs)
+            value = _solve_single(lhs, rhs.xreplace(solution), v, eq.origin)
+            if value is None:
+                algebraic.append(v)
+                residuals.append(lhs - rhs.xreplace(solution))
+            else:
+                solution[v] = value
+            continue
+        block_residuals = [eq.residual.xreplace(solution) for eq in eqs]
+        origins = ", ".join(dict.fromkeys(eq.origin for eq in eqs))
+        values = _solve_loop(block_residuals, list(block.unknowns), origins)
+        if values is None:
+            algebraic.extend(block.unknowns)
+            residuals.extend(block_residuals)
+        else:
+            solution.update(zip(block.unknowns, values))
+    return solution, algebraic, residuals
+
+
+def _constraints(eqset: EquationSet, structure: Structure):
+    """The over-determined part: its leftover equations as constraints among states."""
+    rows = _incidence(eqset)
+    eq_of_var = {v: i for i, v in structure.matching.items()}
+    reached = set(structure.unmatched_equations)
+    frontier = list(reached)
+    while frontier:
+        for v in rows[frontier.pop()]:
+            j = eq_of_var[v]
+            if j not in reached:
+                reached.add(j)
+                frontier.append(j)
+    blocks = [b for b in structure.blocks if b.equations[0] in reached]
+    solution, algebraic, _ = _solve_blocks(eqset, structure, blocks)
+    if algebraic:
+        raise ModelError(
+            "storage is constrained through a nonlinear relation that cannot be solved "
+            f"explicitly for {', '.join(v.name for v in algebraic)}"
+        )
+    constraints = []
+    for i in structure.unmatched_equations:
+        eq = eqset.equations[i]
+        constraints.append((eq, sympy.expand(eq.residual.xreplace(solution))))
+    return constraints
+
+
+def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
+    """Replace constrained states by expressions of the others (derivative causality)."""
+    constraints = _constraints(eqset, structure)
+    states = set(eqset.states)
+    chosen: list[sympy.Symbol] = []
+    for eq, g in constraints:
+        involved = g.free_symbols & states
+        if not involved:
+            raise ModelError(
+                f"the equations of {eq.origin} over-determine the model: {g} = 0 must hold "
+                "whatever the states are (conflicting sources or constraints)"
+            )
+        candidates = [x for x in eqset.prefer_dependent if x in involved and x not in chosen]
+        candidates += [x for x in reversed(eqset.states) if x in involved and x not in chosen]
+        if not candidates:
+            raise ModelError(f"no state left to eliminate for the constraint {g} = 0")
+        chosen.append(candidates[0])
+    exprs = [g for _, g in constraints]
+    values = _solve_loop(exprs, chosen, "the storage constraints")
+    if values is None:
+        solutions = sympy.solve(exprs, chosen, dict=True)
+        if len(solutions) != 1:
+            raise ModelError(
+                f"cannot solve the storage constraints {exprs} uniquely for {chosen}"
+            )
+        values = [solutions[0][x] for x in chosen]
+    dependent = dict(zip(chosen, values))
+
+    kept = [x for x in eqset.states if x not in dependent]
+    inputs = list(eqset.inputs)
+    dropped = set(structure.unmatched_equations)
+    equations = [
+        Equation(sympy.sympify(eq.lhs).xreplace(dependent),
+                 sympy.sympify(eq.rhs).xreplace(dependent), eq.origin, eq.solve_for)
+        for i, eq in enumerate(eqset.equations) if i not in dropped
+    ]
+    for x, h in dependent.items():
+        rate = sum((h.diff(s) * derivative_symbol(s) for s in kept), sympy.Integer(0))
+        for u in list(inputs):
+            if u in h.free_symbols:
+                u_dot = sympy.Symbol(f"{u.name}_dot")
+                warnings.warn(
+                    f"{x} depends on the input {u}; its derivative enters as the input {u_dot}",
+                    stacklevel=4,
+                )
+                inputs.append(u_dot)
+                rate += h.diff(u) * u_dot
+        rate += h.diff(eqset.time)
+        origin = eqset.origins.get(x, x.name)
+        equations.append(Equation(derivative_symbol(x), rate, f"{origin} (constraint rate)",
+                                  derivative_symbol(x)))
+    reduced = EquationSet(
+        states=kept,
+        algebraic=list(eqset.algebraic) + [derivative_symbol(x) for x in dependent],
+        equations=equations,
+        inputs=inputs,
+        params=eqset.params,
+        outputs={y: sympy.sympify(e).xreplace(dependent) for y, e in eqset.outputs.items()},
+        prefer_dependent=[x for x in eqset.prefer_dependent if x not in dependent],
+        origins=eqset.origins,
+        time=eqset.time,
+    )
+    return reduced, dependent
+
+
+def reduce(eqset: EquationSet, name: str | None = None) -> System:
+    """Reduce an equation set to a `System`.
+
+    Constrained states are eliminated (their dependency is kept in ``System.dependent``),
+    blocks are solved in causal order, loops linear in their unknowns are solved symbolically
+    and the rest is kept as algebraic variables with residuals.
+
+    Parameters
+    ----------
+    eqset : EquationSet
+    name : str, optional
+        Name of the resulting System.
+
+    Returns
+    -------
+    System
+
+    Raises
+    ------
+    ModelError
+        When the equations are structurally singular, naming the unknowns left undetermined
+        and where they come from.
+
+    Examples
+    --------
+    >>> x, v, F = sympy.symbols("x v F")
+    >>> dx = derivative_symbol(x)
+    >>> sys = reduce(EquationSet([x], [v], [Equation(v, F - x, "law"), Equation(dx, v, "rate")],
+    ...                          inputs=[F]))
+    >>> sys.f
+    Matrix([[F - x]])
+    """
+    dependent: dict = {}
+    for _ in range(len(eqset.states) + 1):
+        structure = analyze(eqset)
+        if not structure.unmatched_equations:
+            break
+        eqset, new = _eliminate_constrained_states(eqset, structure)
+        dependent = {x: h.xreplace(new) for x, h in dependent.items()} | new
+    else:  # pragma: no cover - each round removes at least one state
+        raise ModelError("constraint elimination did not converge")
+    if structure.unmatched_unknowns:
+        names = ", ".join(
+            f"{v.name} ({eqset.origins[v]})" if v in eqset.origins else v.name
+            for v in structure.unmatched_unknowns
+        )
+        raise ModelError(f"structurally singular model: nothing determines {names}")
+
+    solution, algebraic, residuals = _solve_blocks(eqset, structure)
+    f = [solution.get(derivative_symbol(x), derivative_symbol(x)) for x in eqset.states]
+    g = [sympy.sympify(expr).xreplace(solution) for expr in eqset.outputs.values()]
+    allowed = set(eqset.states) | set(eqset.inputs) | set(eqset.params) | {eqset.time}
+    allowed |= set(algebraic)
+    for what, exprs in (("state equations", f), ("outputs", g), ("residuals", residuals)):
+        stray = set().union(*(sympy.sympify(e).free_symbols for e in exprs)) - allowed
+        if stray:
+            raise BondsimError(
+                f"internal error: {what} contain unresolved variables "
+                f"{', '.join(sorted(s.name for s in stray))}; please report this model"
+            )
+    return System(
+        states=eqset.states, f=f, inputs=eqset.inputs, outputs=list(eqset.outputs), g=g,
+        params=eqset.params, algebraic=algebraic, residuals=residuals, dependent=dependent,
+        name=name,
+    )

@@ -1,0 +1,84 @@
+"""Symbols shared by every front end, and the resolution of user-given values to symbols."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import sympy
+
+from .errors import ModelError
+
+__all__ = ["t", "derivative_symbol", "resolve_values", "symbol_names"]
+
+#: Time, a plain symbol so that ``sympy.Symbol("t")`` in user code is the same.
+t = sympy.Symbol("t")
+
+
+def derivative_symbol(state: sympy.Symbol) -> sympy.Symbol:
+    """The symbol standing for d(state)/dt, printed as ``dq_k/dt``.
+
+    Examples
+    --------
+    >>> derivative_symbol(sympy.Symbol("q_k"))
+    dq_k/dt
+    """
+    return sympy.Symbol(f"d{state.name}/dt")
+
+
+def symbol_names(symbols: Iterable[sympy.Symbol]) -> list[str]:
+    """Names of `symbols`, in order."""
+    return [s.name for s in symbols]
+
+
+def resolve_values(
+    values: Mapping[Any, Any] | Sequence[Any] | None,
+    symbols: Sequence[sympy.Symbol],
+    what: str,
+) -> dict[sympy.Symbol, Any]:
+    """Map user-given values onto `symbols`.
+
+    Parameters
+    ----------
+    values : mapping, sequence or None
+        Keys may be names (str) or the symbols themselves; a sequence gives the values in the
+        order of `symbols`. None gives an empty mapping.
+    symbols : sequence of sympy.Symbol
+        The symbols that may be given values.
+    what : str
+        What the symbols are ("state", "input", "parameter"), for error messages.
+
+    Returns
+    -------
+    dict
+        Symbol -> value for the symbols that were given.
+
+    Raises
+    ------
+    ModelError
+        For an unknown key or a sequence of the wrong length.
+
+    Examples
+    --------
+    >>> k, m = sympy.symbols("k m")
+    >>> resolve_values({"k": 2, m: 1}, [k, m], "parameter")
+    {k: 2, m: 1}
+    """
+    if values is None:
+        return {}
+    by_name = {s.name: s for s in symbols}
+    if isinstance(values, Mapping):
+        resolved = {}
+        for key, value in values.items():
+            name = key.name if isinstance(key, sympy.Symbol) else key
+            if not isinstance(name, str) or name not in by_name:
+                known = ", ".join(by_name) or "none"
+                raise ModelError(f"unknown {what} {key!r}; known {what}s: {known}")
+            resolved[by_name[name]] = value
+        return resolved
+    values = list(values)
+    if len(values) != len(symbols):
+        raise ModelError(
+            f"expected {len(symbols)} {what} values ({', '.join(by_name)}), got {len(values)}"
+        )
+    return dict(zip(symbols, values))

@@ -1,0 +1,464 @@
+"""`System`, the hub every front end produces, and its linear model `LinearSystem`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import sympy
+
+from .errors import ModelError
+from .symbols import derivative_symbol, resolve_values, t
+
+__all__ = ["System", "LinearSystem"]
+
+_DENSE_LIMIT = 10_000  # matrices with more entries than this stay sparse
+
+
+def _symbols(items: Sequence[Any] | None, what: str) -> list[sympy.Symbol]:
+    out = []
+    for item in items or ():
+        if isinstance(item, str):
+            item = sympy.Symbol(item)
+        if not isinstance(item, sympy.Symbol):
+            raise ModelError(f"{what} must be given as names or sympy symbols, got {item!r}")
+        out.append(item)
+    return out
+
+
+def _column(exprs: Any, length: int, what: str) -> sympy.Matrix:
+    if exprs is None:
+        exprs = []
+    column = sympy.Matrix(list(exprs)) if not isinstance(exprs, sympy.MatrixBase) else exprs
+    column = column.reshape(len(column), 1) if len(column) else sympy.zeros(0, 1)
+    if column.rows != length:
+        raise ModelError(f"{what} has {column.rows} entries, expected {length}")
+    return column
+
+
+def _jacobian(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> sympy.MatrixBase:
+    """Sparse Jacobian: each entry differentiated only for the variables it contains.
+
+    Variables are made real while differentiating so that ``abs`` and ``sign`` have their
+    real derivatives (``d|x|/dx = sign(x)``).
+    """
+    columns = {x: j for j, x in enumerate(wrt)}
+    symbols = set().union(*(e.free_symbols for e in exprs)) if len(exprs) else set()
+    real = {s: sympy.Dummy(s.name, real=True) for s in symbols}
+    back = {r: s for s, r in real.items()}
+    entries = {}
+    for i, expr in enumerate(exprs):
+        expr_real = expr.xreplace(real)
+        for x in expr.free_symbols:
+            j = columns.get(x)
+            if j is not None:
+                d = expr_real.diff(real[x]).xreplace(back)
+                if d != 0:
+                    entries[i, j] = d
+    return _matrix(len(exprs), len(wrt), entries)
+
+
+def _matrix(rows: int, cols: int, entries: dict) -> sympy.MatrixBase:
+    sparse = sympy.SparseMatrix(rows, cols, entries)
+    return sympy.Matrix(sparse) if rows * cols <= _DENSE_LIMIT else sparse
+
+
+class System:
+    """A symbolic state-space model: ``dx/dt = f(x, u, p, t)``, ``y = g(x, u, p, t)``.
+
+    When the model cannot be reduced to explicit ODEs it also has algebraic variables `z` and
+    residuals ``0 = r(x, z, u, p, t)`` (a semi-explicit DAE); `f` and `g` may then contain `z`.
+
+    Parameters
+    ----------
+    states : list of sympy.Symbol or str
+    f : sequence of sympy.Expr
+        One expression per state.
+    inputs, outputs : list of sympy.Symbol or str, optional
+    g : sequence of sympy.Expr, optional
+        One expression per output.
+    params : dict, optional
+        Parameter symbol (or name) -> default value or None. Free symbols of the equations that
+        are not states, inputs, algebraic variables or time are parameters without default.
+    algebraic : list of sympy.Symbol, optional
+    residuals : sequence of sympy.Expr, optional
+        One per algebraic variable.
+    dependent : dict, optional
+        States eliminated by constraints (derivative causality), symbol -> expression of the
+        remaining states and inputs.
+    name : str, optional
+
+    Examples
+    --------
+    >>> x, v, F, m, k = sympy.symbols("x v F m k")
+    >>> sys = System([x, v], [v, (F - k * x) / m], inputs=[F])
+    >>> sys.params
+    {k: None, m: None}
+    >>> print(sys)
+    System: 2 states [x, v], 1 input [F], 0 outputs []
+      dx/dt = v
+      dv/dt = (F - k*x)/m
+    """
+
+    def __init__(
+        self,
+        states: Sequence[Any],
+        f: Sequence[Any],
+        inputs: Sequence[Any] | None = None,
+        outputs: Sequence[Any] | None = None,
+        g: Sequence[Any] | None = None,
+        params: Mapping[Any, Any] | None = None,
+        algebraic: Sequence[Any] | None = None,
+        residuals: Sequence[Any] | None = None,
+        dependent: Mapping[sympy.Symbol, sympy.Expr] | None = None,
+        name: str | None = None,
+    ):
+        self.states = _symbols(states, "states")
+        self.inputs = _symbols(inputs, "inputs")
+        self.outputs = _symbols(outputs, "outputs")
+        self.algebraic = _symbols(algebraic, "algebraic variables")
+        self.f = _column(f, len(self.states), "f")
+        self.g = _column(g, len(self.outputs), "g")
+        self.residuals = _column(residuals, len(self.algebraic), "residuals")
+        self.dependent = dict(dependent or {})
+        self.name = name
+        self.time = t
+        self._check_names()
+        self.params = self._collect_params(params or {})
+
+    def _check_names(self) -> None:
+        seen: dict[str, str] = {}
+        for role, symbols in (
+            ("state", self.states),
+            ("input", self.inputs),
+            ("algebraic variable", self.algebraic),
+            ("output", self.outputs),
+        ):
+            for s in symbols:
+                if s.name in seen:
+                    raise ModelError(f"name {s.name!r} is used for a {seen[s.name]} and a {role}")
+                seen[s.name] = role
+
+    def _collect_params(self, given: Mapping[Any, Any]) -> dict[sympy.Symbol, Any]:
+        taken = set(self.states) | set(self.inputs) | set(self.algebraic) | {self.time}
+        params: dict[sympy.Symbol, Any] = {}
+        for key, value in given.items():
+            symbol = sympy.Symbol(key) if isinstance(key, str) else key
+            if symbol in taken:
+                raise ModelError(f"{symbol} is a parameter and also a state, input or variable")
+            params[symbol] = value
+        free = set()
+        for matrix in (self.f, self.g, self.residuals):
+            free |= matrix.free_symbols
+        for expr in self.dependent.values():
+            free |= sympy.sympify(expr).free_symbols
+        for symbol in sorted(free - taken - set(params), key=lambda s: s.name):
+            params[symbol] = None
+        return params
+
+    @property
+    def is_dae(self) -> bool:
+        """True when the model keeps algebraic variables with residuals."""
+        return bool(self.algebraic)
+
+    def __repr__(self) -> str:
+        kind = "DAE" if self.is_dae else "ODE"
+        return (
+            f"<System {self.name or ''}{' ' if self.name else ''}{kind}: "
+            f"states {self.states}, inputs {self.inputs}, outputs {self.outputs}>"
+        )
+
+    def __str__(self) -> str:
+        def listing(symbols):
+            return f"[{', '.join(s.name for s in symbols)}]"
+
+        def count(n, word):
+            return f"{n} {word}{'' if n == 1 else 's'}"
+
+        lines = [
+            f"System{' ' + self.name if self.name else ''}: "
+            f"{count(len(self.states), 'state')} {listing(self.states)}, "
+            f"{count(len(self.inputs), 'input')} {listing(self.inputs)}, "
+            f"{count(len(self.outputs), 'output')} {listing(self.outputs)}"
+        ]
+        for x, fx in zip(self.states, self.f):
+            lines.append(f"  {derivative_symbol(x).name} = {sympy.sstr(fx)}")
+        for z, r in zip(self.algebraic, self.residuals):
+            lines.append(f"  0 = {sympy.sstr(r)}    (algebraic {z.name})")
+        for y, gy in zip(self.outputs, self.g):
+            lines.append(f"  {y.name} = {sympy.sstr(gy)}")
+        if self.dependent:
+            lines.append("  dependent storage (derivative causality):")
+            for x, h in self.dependent.items():
+                lines.append(f"    {x.name} = {sympy.sstr(h)}")
+        return "\n".join(lines)
+
+    def linearize(
+        self,
+        x0: Mapping[Any, Any] | Sequence[Any] | None = None,
+        u0: Mapping[Any, Any] | Sequence[Any] | None = None,
+        z0: Mapping[Any, Any] | Sequence[Any] | None = None,
+    ) -> LinearSystem:
+        """Linear model at an operating point (it need not be an equilibrium).
+
+        Parameters
+        ----------
+        x0, u0 : mapping or sequence, optional
+            State and input values by name, symbol or position; missing ones are zero. Values
+            may be numbers or symbolic expressions.
+        z0 : mapping or sequence, optional
+            Values of the algebraic variables of a DAE; solved from the residuals if omitted.
+
+        Returns
+        -------
+        LinearSystem
+            Symbolic A, B, C, D, differentiated entry by entry (sparse), with this system's
+            names and parameters.
+
+        Raises
+        ------
+        ModelError
+            For unknown names, or a Jacobian that is undefined at the point.
+
+        Examples
+        --------
+        >>> x, v, F, m, k = sympy.symbols("x v F m k")
+        >>> sys = System([x, v], [v, (F - k * x**3) / m], inputs=[F])
+        >>> sys.linearize(x0={"x": 1}).A
+        Matrix([
+        [       0, 1],
+        [-3*k/m, 0]])
+        """
+        point = {x: 0 for x in self.states} | {u: 0 for u in self.inputs}
+        point |= resolve_values(x0, self.states, "state")
+        point |= resolve_values(u0, self.inputs, "input")
+        A = _jacobian(self.f, self.states)
+        B = _jacobian(self.f, self.inputs)
+        C = _jacobian(self.g, self.states)
+        D = _jacobian(self.g, self.inputs)
+        if self.is_dae:
+            A, B, C, D, point = self._eliminate_algebraic(A, B, C, D, point, z0)
+        matrices = [self._at(M, point, name) for M, name in zip((A, B, C, D), "ABCD")]
+        return LinearSystem(
+            *matrices, states=self.states, inputs=self.inputs, outputs=self.outputs,
+            params=self.params,
+        )
+
+    def _eliminate_algebraic(self, A, B, C, D, point, z0):
+        z = self.algebraic
+        given = resolve_values(z0, z, "algebraic variable")
+        if len(given) < len(z):
+            residuals = [r.xreplace(point | given) for r in self.residuals]
+            missing = [s for s in z if s not in given]
+            try:
+                solutions = sympy.solve(residuals, missing, dict=True)
+            except NotImplementedError:
+                solutions = []
+            if not solutions:
+                raise ModelError(
+                    f"cannot solve the residuals for {', '.join(s.name for s in missing)} at "
+                    "the operating point; give their values with z0="
+                )
+            given |= solutions[0]
+        point = point | given
+        Fz, Gz = _jacobian(self.f, z), _jacobian(self.g, z)
+        Rx, Ru, Rz = (_jacobian(self.residuals, v) for v in (self.states, self.inputs, z))
+        Rz = sympy.Matrix(Rz).xreplace(point)
+        if Rz.det() == 0:
+            raise ModelError("the residuals are singular in the algebraic variables (index > 1)")
+        Rz_inv = Rz.inv()
+        A = sympy.Matrix(A) - sympy.Matrix(Fz) * Rz_inv * sympy.Matrix(Rx)
+        B = sympy.Matrix(B) - sympy.Matrix(Fz) * Rz_inv * sympy.Matrix(Ru)
+        C = sympy.Matrix(C) - sympy.Matrix(Gz) * Rz_inv * sympy.Matrix(Rx)
+        D = sympy.Matrix(D) - sympy.Matrix(Gz) * Rz_inv * sympy.Matrix(Ru)
+        return A, B, C, D, point
+
+    @staticmethod
+    def _at(M: sympy.MatrixBase, point: dict, name: str) -> sympy.MatrixBase:
+        entries = {}
+        for (i, j), value in M.todok().items():
+            value = value.xreplace(point)
+            if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
+                raise ModelError(
+                    f"{name}[{i}, {j}] is undefined at the operating point ({value}); "
+                    "linearize at another point"
+                )
+            if value != 0:
+                entries[i, j] = value
+        return _matrix(M.rows, M.cols, entries)
+
+
+class LinearSystem:
+    """``dx/dt = A x + B u``, ``y = C x + D u``, symbolic (sympy) or numeric (numpy).
+
+    Parameters
+    ----------
+    A, B, C, D : array_like or sympy.Matrix
+        Lists, numpy arrays or sympy matrices. Entries with symbols keep all four symbolic.
+    states, inputs, outputs : list of str or sympy.Symbol, optional
+        Names; default ``x0, x1, ...``, ``u0, ...``, ``y0, ...``.
+    params : dict, optional
+        Parameter symbol -> default value or None, used by `numeric`.
+
+    Examples
+    --------
+    >>> m, k = sympy.symbols("m k")
+    >>> lin = LinearSystem([[0, 1], [-k / m, 0]], [[0], [1 / m]], [[1, 0]], [[0]])
+    >>> A, B, C, D = lin.numeric({"m": 2, "k": 8})
+    >>> A
+    array([[ 0.,  1.],
+           [-4.,  0.]])
+    """
+
+    def __init__(
+        self,
+        A: Any,
+        B: Any,
+        C: Any,
+        D: Any,
+        states: Sequence[Any] | None = None,
+        inputs: Sequence[Any] | None = None,
+        outputs: Sequence[Any] | None = None,
+        params: Mapping[Any, Any] | None = None,
+    ):
+        matrices = [self._as_matrix(M) for M in (A, B, C, D)]
+        symbolic = any(isinstance(M, sympy.MatrixBase) for M in matrices)
+        if symbolic:
+            matrices = [
+                M if isinstance(M, sympy.MatrixBase) else sympy.Matrix(M) for M in matrices
+            ]
+        self.A, self.B, self.C, self.D = matrices
+        n, m, p = self.A.shape[0], self.B.shape[1], self.C.shape[0]
+        expected = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
+        for (name, shape), M in zip(expected.items(), matrices):
+            if tuple(M.shape) != shape:
+                raise ModelError(f"{name} has shape {tuple(M.shape)}, expected {shape}")
+        self.states = _symbols(states, "states") or [sympy.Symbol(f"x{i}") for i in range(n)]
+        self.inputs = _symbols(inputs, "inputs") or [sympy.Symbol(f"u{i}") for i in range(m)]
+        self.outputs = _symbols(outputs, "outputs") or [sympy.Symbol(f"y{i}") for i in range(p)]
+        for names, size, what in (
+            (self.states, n, "states"), (self.inputs, m, "inputs"), (self.outputs, p, "outputs")
+        ):
+            if len(names) != size:
+                raise ModelError(f"{len(names)} names given for {size} {what}")
+        self.params = {
+            (sympy.Symbol(k) if isinstance(k, str) else k): v for k, v in (params or {}).items()
+        }
+        if symbolic:
+            free = set().union(*(M.free_symbols for M in matrices))
+            for s in sorted(free - set(self.params), key=lambda s: s.name):
+                self.params[s] = None
+
+    @staticmethod
+    def _as_matrix(M: Any):
+        if isinstance(M, sympy.MatrixBase):
+            return M
+        array = np.asarray(M, dtype=object if _has_symbols(M) else float)
+        if array.ndim == 1:
+            array = array.reshape(-1, 1) if array.size else array.reshape(0, 0)
+        if array.dtype == object:
+            return sympy.Matrix(array.tolist()) if array.size else sympy.zeros(*array.shape)
+        return np.atleast_2d(array) if array.size else array.reshape(array.shape or (0, 0))
+
+    @property
+    def is_symbolic(self) -> bool:
+        return isinstance(self.A, sympy.MatrixBase)
+
+    def __iter__(self):
+        return iter((self.A, self.B, self.C, self.D))
+
+    def __repr__(self) -> str:
+        kind = "symbolic" if self.is_symbolic else "numeric"
+        return (
+            f"<LinearSystem {kind}: {len(self.states)} states, {len(self.inputs)} inputs, "
+            f"{len(self.outputs)} outputs>"
+        )
+
+    def __str__(self) -> str:
+        parts = []
+        for name, M in zip("ABCD", self):
+            text = sympy.pretty(M) if self.is_symbolic else np.array2string(np.asarray(M))
+            parts.append(f"{name} =\n{text}")
+        return "\n".join(parts)
+
+    def numeric(self, params: Mapping[Any, Any] | None = None) -> LinearSystem:
+        """The same model with numbers: parameter defaults, overridden by `params`.
+
+        Parameters
+        ----------
+        params : mapping, optional
+            Parameter values by name or symbol.
+
+        Returns
+        -------
+        LinearSystem
+            With numpy float arrays; unpacks as ``A, B, C, D``.
+
+        Raises
+        ------
+        ModelError
+            Naming every parameter left without a value, or an unknown parameter.
+
+        Examples
+        --------
+        >>> b = sympy.Symbol("b")
+        >>> LinearSystem([[-b]], [[1]], [[1]], [[0]]).numeric({"b": 3}).A
+        array([[-3.]])
+        """
+        if not self.is_symbolic:
+            resolve_values(params, list(self.params), "parameter")
+            return self
+        values = {s: v for s, v in self.params.items() if v is not None}
+        values |= resolve_values(params, list(self.params), "parameter")
+        missing = [s.name for s in self.params if s not in values]
+        if missing:
+            raise ModelError(f"no value for parameter(s) {', '.join(missing)}; pass params=")
+        values = {s: sympy.sympify(v) for s, v in values.items()}
+        arrays = []
+        for name, M in zip("ABCD", self):
+            array = np.zeros(M.shape)
+            for (i, j), entry in M.todok().items():
+                value = entry.xreplace(values)
+                try:
+                    array[i, j] = float(value)
+                except TypeError:
+                    raise ModelError(
+                        f"{name}[{i}, {j}] = {value} is not a number; the operating point "
+                        "or the parameters leave symbols in it"
+                    ) from None
+            arrays.append(array)
+        return LinearSystem(*arrays, states=self.states, inputs=self.inputs,
+                            outputs=self.outputs, params=values)
+
+    def to_control(self, params: Mapping[Any, Any] | None = None):
+        """A `control.StateSpace` with this system's names (needs the ``[control]`` extra).
+
+        Examples
+        --------
+        >>> LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]).to_control().poles()
+        array([-1.+0.j])
+        """
+        try:
+            import control
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ModelError(
+                "to_control needs python-control: pip install 'bondsim[control]'"
+            ) from None
+        num = self.numeric(params)
+        return control.ss(
+            num.A, num.B, num.C, num.D,
+            states=[s.name for s in self.states],
+            inputs=[s.name for s in self.inputs],
+            outputs=[s.name for s in self.outputs],
+        )
+
+
+def _has_symbols(M: Any) -> bool:
+    if isinstance(M, sympy.Basic):
+        return True
+    if isinstance(M, np.ndarray):
+        return M.dtype == object and any(isinstance(v, sympy.Basic) for v in M.flat)
+    if isinstance(M, (list, tuple)):
+        return any(_has_symbols(v) for v in M)
+    return False
