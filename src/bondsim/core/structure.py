@@ -186,8 +186,14 @@ def _solve_loop(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], origi
     rhs = sympy.Matrix([-r.xreplace(zero) for r in residuals])
     if jac.det() == 0:
         raise ModelError(f"the algebraic loop through {origins} is singular")
-    solution = jac.LUsolve(rhs)
-    return [sympy.together(s) for s in solution]
+    return [_tidy(s) for s in jac.LUsolve(rhs)]
+
+
+def _tidy(expr: sympy.Expr) -> sympy.Expr:
+    """One rational function for a loop's solution, while that stays cheap."""
+    if sympy.count_ops(expr) > 400:
+        return expr
+    return sympy.factor_terms(sympy.cancel(expr))
 
 
 def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None):

@@ -1,0 +1,32 @@
+"""bondsim: model, simulate, analyse and control multi-domain physical systems.
+
+Examples
+--------
+>>> import bondsim as bs
+>>> bg = bs.BondGraph.from_text('''
+...     Se:F -> 1:v
+...     1:v -> I:m
+...     1:v -> R:b
+...     1:v -> C:k      compliance = 1/k
+... ''')
+>>> print(bg.state_equations())
+System: 2 states [p_m, q_k], 1 input [F], 0 outputs []
+  dp_m/dt = F - b*p_m/m - k*q_k
+  dq_k/dt = p_m/m
+"""
+
+from .bondgraph import (
+    GY, MGY, MSe, MSf, MTF, TF, Bond, BondGraph, C, CausalityReport, De, Df, Dp, Dq, I, One, R,
+    Se, Sf, Zero,
+)
+from .core.errors import BondsimError, CausalityError, ModelError, ParseError, SimulationError
+from .core.symbols import t
+from .core.system import LinearSystem, System
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BondGraph", "Bond", "CausalityReport", "Se", "Sf", "MSe", "MSf", "R", "C", "I", "TF",
+    "GY", "MTF", "MGY", "Zero", "One", "De", "Df", "Dq", "Dp", "System", "LinearSystem",
+    "BondsimError", "ModelError", "CausalityError", "ParseError", "SimulationError", "t",
+]

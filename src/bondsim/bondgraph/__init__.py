@@ -1,0 +1,10 @@
+"""Bond graphs: elements, causality and state equations."""
+
+from .causality import CausalityReport
+from .elements import GY, MGY, MSe, MSf, MTF, TF, C, De, Df, Dp, Dq, I, One, R, Se, Sf, Zero
+from .graph import Bond, BondGraph
+
+__all__ = [
+    "BondGraph", "Bond", "CausalityReport", "Se", "Sf", "MSe", "MSf", "R", "C", "I", "TF",
+    "GY", "MTF", "MGY", "Zero", "One", "De", "Df", "Dq", "Dp",
+]

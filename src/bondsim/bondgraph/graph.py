@@ -1,0 +1,404 @@
+"""`BondGraph`: elements joined by power bonds."""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from os import PathLike
+from typing import TYPE_CHECKING, Any
+
+import networkx as nx
+
+from ..core.errors import ModelError
+from .elements import Element, Junction, Sensor, TwoPort
+
+if TYPE_CHECKING:
+    from ..core.system import System
+    from .causality import CausalityReport
+    from .equations import EquationListing
+
+__all__ = ["Bond", "BondGraph"]
+
+_STROKE_WORDS = ("head", "tail")
+
+
+@dataclass
+class Bond:
+    """A power bond from `tail` to `head` (the half arrow points at the head).
+
+    Attributes
+    ----------
+    number : int
+        1-based, in the order bonds were connected.
+    tail, head : str
+        Element names.
+    tail_port, head_port : int or None
+        Port of a two-port (1 or 2) at that end.
+    causality, prefer : str or None
+        Fixed or preferred end of the causal stroke, ``"head"`` or ``"tail"``.
+    """
+
+    number: int
+    tail: str
+    head: str
+    tail_port: int | None = None
+    head_port: int | None = None
+    causality: str | None = None
+    prefer: str | None = None
+
+    def other(self, name: str) -> str:
+        return self.head if name == self.tail else self.tail
+
+    def port(self, name: str) -> int | None:
+        return self.head_port if name == self.head else self.tail_port
+
+    def __str__(self) -> str:
+        def end(name, port):
+            return f"{name}.{port}" if port else name
+
+        return f"bond {self.number} ({end(self.tail, self.tail_port)} -> "  \
+            f"{end(self.head, self.head_port)})"
+
+
+class BondGraph:
+    """A bond graph: elements, bonds between them, and declared parameters and outputs.
+
+    Parameters
+    ----------
+    name : str, optional
+    params : mapping, optional
+        Parameter name -> default value (a number or an expression).
+
+    Examples
+    --------
+    >>> import bondsim as bs
+    >>> bg = bs.BondGraph()
+    >>> for element in (bs.Se("F"), bs.One("v"), bs.I("m"), bs.R("b"), bs.C("k")):
+    ...     _ = bg.add(element)
+    >>> for name in ("m", "b", "k"):
+    ...     _ = bg.connect("v", name)
+    >>> _ = bg.connect("F", "v")
+    >>> bg.state_equations().f
+    Matrix([
+    [F - b*p_m/m - q_k/k],
+    [              p_m/m]])
+    """
+
+    def __init__(self, name: str | None = None, params: Mapping[str, Any] | None = None):
+        self.name = name
+        self.elements: dict[str, Element] = {}
+        self.bonds: list[Bond] = []
+        #: declared parameters, name -> default value (or None)
+        self.params: dict[str, Any] = dict(params or {})
+        #: declared outputs, name -> expression
+        self.outputs: dict[str, Any] = {}
+        #: file or text the graph was read from, for messages
+        self.source: str | None = None
+        self._version = 0
+        self._cache: dict[str, Any] = {}
+
+    # -- building ---------------------------------------------------------------------------
+    def add(self, element: Element) -> Element:
+        """Add an element and return it.
+
+        Raises
+        ------
+        ModelError
+            If another element already has its name.
+
+        Examples
+        --------
+        >>> import bondsim as bs
+        >>> bs.BondGraph().add(bs.R("b")).name
+        'b'
+        """
+        if not isinstance(element, Element):
+            raise ModelError(f"can only add bond-graph elements, got {element!r}")
+        existing = self.elements.get(element.name)
+        if existing is not None:
+            raise ModelError(
+                f"duplicate name {element.name!r}: {element.label} and {existing.label}"
+            )
+        self.elements[element.name] = element
+        self._changed()
+        return element
+
+    def connect(self, a: Any, b: Any, *, causality: str | None = None,
+                prefer: str | None = None) -> Bond:
+        """Add a bond with power positive from `a` to `b`.
+
+        Parameters
+        ----------
+        a, b : Element, str, or (Element or str, port)
+            The ends; a two-port's end may name its port, 1 or 2. Without a port, the bond
+            into a two-port is its port 1 and the bond out of it its port 2.
+        causality : {"head", "tail"} or element name, optional
+            Fix the end that receives effort (carries the causal stroke).
+        prefer : {"head", "tail"} or element name, optional
+            Prefer that end where the choice is free.
+
+        Returns
+        -------
+        Bond
+
+        Raises
+        ------
+        ModelError
+            For a missing element, a sensor, a bond from an element to itself, a bad port.
+
+        Examples
+        --------
+        >>> import bondsim as bs
+        >>> bg = bs.BondGraph()
+        >>> _ = bg.add(bs.Se("E")), bg.add(bs.R("R1"))
+        >>> print(bg.connect("E", "R1"))
+        bond 1 (E -> R1)
+        """
+        tail, tail_port = self._end(a)
+        head, head_port = self._end(b)
+        if tail == head:
+            raise ModelError(f"a bond from {tail} to itself is not allowed")
+        words = {}
+        for what, word in (("causality", causality), ("prefer", prefer)):
+            if word in (tail, head):
+                word = "head" if word == head else "tail"
+            if word is not None and word not in _STROKE_WORDS:
+                raise ModelError(
+                    f"bond {tail} -> {head}: {what} must be 'head', 'tail' or an end's name"
+                )
+            words[what] = word
+        bond = Bond(len(self.bonds) + 1, tail, head, tail_port, head_port, **words)
+        self.bonds.append(bond)
+        self._changed()
+        return bond
+
+    def _end(self, end: Any) -> tuple[str, int | None]:
+        port = None
+        if isinstance(end, tuple):
+            if len(end) != 2:
+                raise ModelError(f"a bond end is an element or (element, port), got {end!r}")
+            end, port = end
+        name = end.name if isinstance(end, Element) else end
+        element = self.elements.get(name) if isinstance(name, str) else None
+        if element is None:
+            raise ModelError(f"bond to missing element {name!r}; add it to the graph first")
+        if isinstance(end, Element) and element is not end:
+            raise ModelError(f"{end.label} is not the element named {name!r} in this graph")
+        if isinstance(element, Sensor):
+            raise ModelError(
+                f"{element.label} is a sensor: it adds no bond; attach it with at= instead"
+            )
+        if port is not None and (not isinstance(element, TwoPort) or port not in (1, 2)):
+            raise ModelError(f"{element.label} has no port {port!r}; only two-ports take 1 or 2")
+        return name, port
+
+    def _changed(self) -> None:
+        self._version += 1
+        self._cache.clear()
+
+    # -- reading ----------------------------------------------------------------------------
+    @classmethod
+    def from_text(cls, text: str, name: str | None = None) -> BondGraph:
+        """Read the bond-list syntax (see the module `bondsim.bondgraph.text`).
+
+        Examples
+        --------
+        >>> bg = BondGraph.from_text('''
+        ...     Se:F -> 1:v
+        ...     1:v -> I:m
+        ...     1:v -> R:b
+        ...     1:v -> C:k      compliance = 1/k
+        ... ''')
+        >>> bg.state_equations().states
+        [p_m, q_k]
+        """
+        from .text import parse_bond_graph
+
+        return parse_bond_graph(text, cls(name=name))
+
+    @classmethod
+    def from_file(cls, path: str | PathLike) -> BondGraph:
+        """Read a bond-list text file; errors name the file and line."""
+        from pathlib import Path
+
+        from .text import parse_bond_graph
+
+        path = Path(path)
+        graph = cls(name=path.stem)
+        return parse_bond_graph(path.read_text(), graph, source=str(path))
+
+    # -- structure --------------------------------------------------------------------------
+    def bonds_of(self, name: str) -> list[Bond]:
+        """The bonds at element `name`, in connection order."""
+        return [b for b in self.bonds if name in (b.tail, b.head)]
+
+    def two_port_bonds(self, name: str) -> tuple[Bond, Bond]:
+        """The bonds at ports 1 and 2 of two-port `name`."""
+        return self._cache_get("ports", self._assign_ports)[name]
+
+    def _assign_ports(self) -> dict[str, tuple[Bond, Bond]]:
+        ports = {}
+        for element in self.elements.values():
+            if not isinstance(element, TwoPort):
+                continue
+            bonds = self.bonds_of(element.name)
+            chosen: dict[int, Bond] = {}
+            for bond in bonds:
+                port = bond.port(element.name)
+                if port is None:
+                    port = 1 if bond.head == element.name else 2
+                if port in chosen:
+                    raise ModelError(
+                        f"{element.label}: {chosen[port]} and {bond} are both on port {port}; "
+                        "give the ports explicitly (e.g. TF:name.1)"
+                    )
+                chosen[port] = bond
+            ports[element.name] = (chosen[1], chosen[2])
+        return ports
+
+    def _cache_get(self, key: str, make):
+        if key not in self._cache:
+            self._cache[key] = make()
+        return self._cache[key]
+
+    def validate(self) -> None:
+        """Check the graph's structure.
+
+        Raises
+        ------
+        ModelError
+            A one-port without exactly one bond, a two-port without exactly two, a junction
+            without bonds, a sensor attached to nothing valid.
+
+        Warns
+        -----
+        UserWarning
+            When the graph falls into several disconnected pieces.
+        """
+        for element in self.elements.values():
+            count = len(self.bonds_of(element.name))
+            if element.ports == 1 and count != 1:
+                raise ModelError(
+                    f"{element.label} has {count} bonds; a one-port takes exactly one"
+                )
+            if element.ports == 2 and count != 2:
+                raise ModelError(f"{element.label} has {count} bonds; a two-port takes two")
+            if isinstance(element, Junction) and count == 0:
+                raise ModelError(f"junction {element.label} has no bonds")
+            if isinstance(element, Sensor):
+                self._check_sensor(element)
+        self._assign_ports()
+        pieces = list(nx.connected_components(self._undirected()))
+        if len(pieces) > 1:
+            listing = "; ".join(", ".join(sorted(p)) for p in pieces)
+            warnings.warn(
+                f"the bond graph has {len(pieces)} disconnected pieces: {listing}", stacklevel=3
+            )
+
+    def _check_sensor(self, sensor: Sensor) -> None:
+        target = self.elements.get(sensor.at) if sensor.at else None
+        if target is None:
+            raise ModelError(f"sensor {sensor.label} is attached to missing element {sensor.at!r}")
+        if isinstance(target, (Sensor, TwoPort)):
+            raise ModelError(
+                f"sensor {sensor.label} cannot read {target.label}; attach it to a junction "
+                "or a one-port element"
+            )
+
+    def _undirected(self) -> nx.Graph:
+        graph = nx.Graph()
+        graph.add_nodes_from(self.elements)
+        graph.add_edges_from((b.tail, b.head) for b in self.bonds)
+        graph.add_edges_from(
+            (s.name, s.at) for s in self.elements.values() if isinstance(s, Sensor) and s.at
+        )
+        return graph
+
+    # -- analysis -------------------------------------------------------------------------
+    def assign_causality(self) -> CausalityReport:
+        """Assign causal strokes (SCAP) and report them.
+
+        Returns
+        -------
+        CausalityReport
+            Strokes of every bond, storage in integral and derivative causality, algebraic
+            loops, and whether arbitrary choices were made.
+
+        Raises
+        ------
+        CausalityError
+            For a causal conflict, naming the elements involved.
+
+        Examples
+        --------
+        >>> bg = BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> 0:b\\n"
+        ...                          "0:b -> C:C1\\n0:b -> C:C2")
+        >>> bg.assign_causality().derivative_causality
+        ['C2']
+        """
+        return self._cache_get("report", self._assign_causality)
+
+    def _assign_causality(self) -> CausalityReport:
+        from .causality import assign_causality
+
+        self.validate()
+        return assign_causality(self)
+
+    def state_equations(self, outputs: Mapping[str, Any] | None = None) -> System:
+        """Derive the state equations as a `System`.
+
+        Parameters
+        ----------
+        outputs : mapping, optional
+            Output name -> ``"e(X)"``, ``"f(X)"``, ``"q(X)"``, ``"p(X)"`` or any expression;
+            added to the outputs declared on the graph and its sensors.
+
+        Returns
+        -------
+        System
+            States ``q_<C>`` and ``p_<I>`` of the storage in integral causality, in the order
+            the elements were added; derivative-causality storage in ``System.dependent``.
+
+        Examples
+        --------
+        >>> bg = BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> C:C1")
+        >>> bg.state_equations(outputs={"i": "f(R1)"}).g
+        Matrix([[(E - q_C1/C1)/R1]])
+        """
+        from ..core.structure import reduce
+        from .equations import build_equations
+
+        key = ("system", tuple(sorted((outputs or {}).items(), key=lambda kv: kv[0])))
+        try:
+            hash(key)
+        except TypeError:
+            key = None
+        if key is not None and key in self._cache:
+            return self._cache[key]
+        eqset = build_equations(self, self.assign_causality(), outputs)
+        system = reduce(eqset, name=self.name)
+        if key is not None:
+            self._cache[key] = system
+        return system
+
+    def equations(self) -> EquationListing:
+        """The causal equations per element and junction, as 20-sim's equation view lists them.
+
+        Examples
+        --------
+        >>> bg = BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> C:C1")
+        >>> print(bg.equations())  # doctest: +ELLIPSIS
+        Se:E
+          e[1] = E
+        ...
+        """
+        from .equations import listing
+
+        return listing(self)
+
+    def __repr__(self) -> str:
+        return (
+            f"<BondGraph {self.name or ''}{' ' if self.name else ''}with "
+            f"{len(self.elements)} elements, {len(self.bonds)} bonds>"
+        )

@@ -1,0 +1,208 @@
+"""The bond-list text syntax.
+
+One statement a line; ``#`` starts a comment::
+
+    Se:F -> 1:v                  # a bond, power from Se:F to the 1-junction v
+    1:v -> C:k   compliance = 1/k
+    1:a ->| R:R1                 # stroke fixed at the head (|-> fixes it at the tail)
+    TF:g.2 -> 1:w                # explicit port of a two-port
+    1:v -> Df:speed              # a sensor attaches; it adds no bond
+    R:b  resistance = 2          # an element and its values, without a bond
+    param k = 100                # a parameter and its default
+    output Fk = e(k)             # an output
+
+An end is ``KIND:NAME`` (kinds Se Sf MSe MSf R C I TF GY MTF MGY 0 1 De Df Dq Dp) or the bare
+``NAME`` of an element already declared. ``key = expression`` pairs (comma separated) belong to
+the line's non-junction element, to the destination when both ends are elements.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import TYPE_CHECKING
+
+from ..core.errors import ModelError, ParseError
+from ..core.expressions import parse_expression
+from .elements import KINDS, Element, Junction, Sensor
+
+if TYPE_CHECKING:
+    from .graph import BondGraph
+
+__all__ = ["parse_bond_graph"]
+
+_END = r"[\w:.]+"
+_BOND = re.compile(rf"(?P<a>{_END})\s*(?P<arrow>\|->|->\||->)\s*(?P<b>{_END})(?P<rest>.*)")
+_ELEMENT = re.compile(rf"(?P<a>{_END}:{_END})(?P<rest>\s.*)?")
+_NAMED = re.compile(r"(?P<word>param|output)\s+(?P<name>\w+)\s*(?:=\s*(?P<value>.+))?")
+_REF = re.compile(r"(?:(?P<kind>\w+):)?(?P<name>[A-Za-z_]\w*)(?:\.(?P<port>[12]))?")
+_PAIR = re.compile(r"\s*(?P<key>[A-Za-z_]\w*)\s*=(?!=)\s*(?P<value>.*?)\s*")
+
+
+def _split_pairs(text: str) -> list[tuple[str, int]]:
+    """Split at commas outside parentheses; each piece with its offset in `text`."""
+    pieces, depth, start = [], 0, 0
+    for i, char in enumerate(text):
+        depth += {"(": 1, ")": -1}.get(char, 0)
+        if char == "," and depth == 0:
+            pieces.append((text[start:i], start))
+            start = i + 1
+    pieces.append((text[start:], start))
+    return pieces
+
+
+class _Reader:
+    def __init__(self, graph: BondGraph, source: str | None):
+        self.graph = graph
+        self.source = source
+        self.number = 0
+        self.line = ""
+
+    def error(self, message: str, column: int | None = None) -> ParseError:
+        return ParseError(f"{message}  [{self.line.strip()}]", line=self.number, column=column,
+                          source=self.source)
+
+    def read(self, text: str) -> BondGraph:
+        for self.number, raw in enumerate(text.splitlines(), start=1):
+            self.line = raw
+            content = raw.split("#", 1)[0].rstrip()
+            if not content.strip():
+                continue
+            offset = len(content) - len(content.lstrip())
+            content = content.strip()
+            try:
+                self._statement(content, offset)
+            except ParseError:
+                raise
+            except ModelError as error:
+                raise self.error(str(error)) from None
+        self.graph.source = self.source
+        return self.graph
+
+    def _statement(self, content: str, offset: int) -> None:
+        named = _NAMED.fullmatch(content)
+        if named:
+            value = named["value"]
+            if value is not None:
+                self._check_syntax(value, offset + named.start("value"))
+            if named["word"] == "param":
+                self.graph.params[named["name"]] = value
+            elif value is None:
+                raise self.error("an output needs an expression: output NAME = expression")
+            else:
+                self.graph.outputs[named["name"]] = value
+            return
+        bond = _BOND.fullmatch(content)
+        if bond:
+            a, _ = self._end(bond["a"], offset + bond.start("a"))
+            b, _ = self._end(bond["b"], offset + bond.start("b"))
+            self._bond(bond, a, b, offset)
+            owner = self._owner(a[0], b[0], offset)
+            self._pairs(owner, bond["rest"], offset + bond.start("rest"))
+            return
+        element = _ELEMENT.fullmatch(content)
+        if element:
+            (owner, port), _ = self._end(element["a"], offset)
+            if port is not None:
+                raise self.error("a port can only be given on a bond", offset + 1)
+            self._pairs(owner, element["rest"] or "", offset + element.start("rest"))
+            return
+        raise self.error("expected 'END -> END [key = expression, ...]', 'KIND:NAME key = "
+                         "expression', 'param NAME = value' or 'output NAME = expression'",
+                         offset + 1)
+
+    def _end(self, text: str, column: int) -> tuple[tuple[Element, int | None], int]:
+        ref = _REF.fullmatch(text)
+        if not ref:
+            raise self.error(f"cannot read the element {text!r}; write KIND:NAME", column + 1)
+        kind, name = ref["kind"], ref["name"]
+        port = int(ref["port"]) if ref["port"] else None
+        existing = self.graph.elements.get(name)
+        if kind is not None and kind not in KINDS:
+            raise self.error(
+                f"unknown element kind {kind!r}; known kinds: {', '.join(KINDS)}", column + 1
+            )
+        if existing is not None:
+            if kind is not None and existing.kind != kind:
+                where = f" (line {existing.line})" if existing.line else ""
+                raise self.error(
+                    f"duplicate name {name!r}: {kind}:{name} here, {existing.label}{where}",
+                    column + 1,
+                )
+            return (existing, port), column
+        if kind is None:
+            raise self.error(f"unknown element {name!r}; declare it as KIND:{name}", column + 1)
+        element = self.graph.add(KINDS[kind](name))
+        element.line = self.number
+        return (element, port), column
+
+    def _bond(self, match: re.Match, a, b, offset: int) -> None:
+        (tail, tail_port), (head, head_port) = a, b
+        sensors = [x for x in (tail, head) if isinstance(x, Sensor)]
+        if sensors:
+            sensor = sensors[0]
+            target = head if sensor is tail else tail
+            if len(sensors) == 2 or match["arrow"] != "->":
+                raise self.error("a sensor line joins one sensor and one element with '->'")
+            if sensor.at not in (None, target.name):
+                raise self.error(f"sensor {sensor.label} is already attached to {sensor.at}")
+            sensor.at = target.name
+            return
+        stroke = {"->|": "head", "|->": "tail"}.get(match["arrow"])
+        self.graph.connect((tail.name, tail_port) if tail_port else tail.name,
+                           (head.name, head_port) if head_port else head.name,
+                           causality=stroke)
+
+    def _owner(self, a: Element, b: Element, offset: int) -> Element | None:
+        if not isinstance(b, Junction):
+            return b
+        if not isinstance(a, Junction):
+            return a
+        return None
+
+    def _pairs(self, owner: Element | None, rest: str, offset: int) -> None:
+        if not rest.strip():
+            return
+        if owner is None or isinstance(owner, Sensor):
+            raise self.error("values on this line have no element to belong to", offset + 1)
+        for piece, start in _split_pairs(rest):
+            pair = _PAIR.fullmatch(piece)
+            column = offset + start + len(piece) - len(piece.lstrip()) + 1
+            if not pair or not pair["value"]:
+                raise self.error(f"expected 'key = expression', got {piece.strip()!r}", column)
+            key, value = pair["key"], pair["value"]
+            if key not in ("causality", "prefer"):
+                self._check_syntax(value, offset + start + pair.start("value"), owner, key)
+            try:
+                owner.set(key, value)
+            except ModelError as error:
+                raise self.error(str(error), column) from None
+            owner.line = self.number
+
+    def _check_syntax(self, value: str, column: int, owner: Element | None = None,
+                      key: str | None = None) -> None:
+        try:
+            parse_expression(value)
+        except ParseError as error:
+            where = f"{owner.label}: {key} = {value}: " if owner else ""
+            raise self.error(
+                f"{where}{error.message}",
+                column + (error.column or 1),
+            ) from None
+
+
+def parse_bond_graph(text: str, graph: BondGraph, source: str | None = None) -> BondGraph:
+    """Read `text` (the bond-list syntax) into `graph` and return it.
+
+    Raises
+    ------
+    ParseError
+        With the line (and column where known) of the statement at fault.
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> bg = parse_bond_graph("Se:E -> 1:a\\n1:a -> R:R1  resistance = 10", BondGraph())
+    >>> bg.elements["R1"].value
+    '10'
+    """
+    return _Reader(graph, source).read(text)
