@@ -11,13 +11,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from ..core.equations import EquationSet
 from ..core.errors import CausalityError, ModelError
+from ..core.structure import analyze
 from .elements import GY, TF, C, Element, I, One, R, Se, Sf, Storage, Zero
 
 if TYPE_CHECKING:
     from .graph import Bond, BondGraph
 
-__all__ = ["CausalityReport", "assign_causality"]
+__all__ = ["CausalityReport", "assign_causality", "algebraic_loops"]
 
 
 class _Conflict(Exception):
@@ -256,7 +258,7 @@ def assign_causality(graph: BondGraph) -> CausalityReport:
         (integral if assignment.receiver[bond.number] == wanted else derivative).append(
             element.name
         )
-    report = CausalityReport(
+    return CausalityReport(
         graph=graph,
         strokes=dict(sorted(assignment.receiver.items())),
         integral_causality=integral,
@@ -265,23 +267,13 @@ def assign_causality(graph: BondGraph) -> CausalityReport:
         arbitrary=bool(arbitrary),
         arbitrary_choices=arbitrary,
     )
-    return _with_loops(graph, report)
 
 
-def _with_loops(graph: BondGraph, report: CausalityReport) -> CausalityReport:
-    """Find the algebraic loops with the shared structural engine."""
-    from ..core.structure import analyze
-    from .equations import build_equations
-
-    eqset = build_equations(graph, report)
+def algebraic_loops(graph: BondGraph, eqset: EquationSet) -> list[list[str]]:
+    """The elements of each algebraic loop the shared structural engine finds in `eqset`."""
     loops = []
     for block in analyze(eqset).loops:
         names = dict.fromkeys(eqset.equations[i].origin.split(":", 1)[1]
                               for i in block.equations)
-        members = [n for n in names if not isinstance(graph.elements[n], (Zero, One))]
-        loops.append(members)
-    return CausalityReport(
-        graph=graph, strokes=report.strokes, integral_causality=report.integral_causality,
-        derivative_causality=report.derivative_causality, algebraic_loops=loops,
-        arbitrary=report.arbitrary, arbitrary_choices=report.arbitrary_choices,
-    )
+        loops.append([n for n in names if not isinstance(graph.elements[n], (Zero, One))])
+    return loops

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from numbers import Number
 from typing import TYPE_CHECKING, Any
 
@@ -166,20 +166,10 @@ def _sign(element: Element, bond: Any, standard_in: bool) -> int:
     return 1 if (bond.head == element.name) == standard_in else -1
 
 
-def build_equations(graph: BondGraph, report: CausalityReport,
-                    outputs: Mapping[str, Any] | None = None) -> EquationSet:
+def build_equations(graph: BondGraph, report: CausalityReport) -> EquationSet:
     """The equations of a graph whose causality is assigned, for `bondsim.core.structure`.
 
-    Parameters
-    ----------
-    graph : BondGraph
-    report : CausalityReport
-    outputs : mapping, optional
-        Extra outputs, name -> expression.
-
-    Returns
-    -------
-    EquationSet
+    The outputs are those of the graph's sensors and declared outputs.
     """
     ns = _Namespace(graph)
     receiver = report.strokes
@@ -310,17 +300,8 @@ def build_equations(graph: BondGraph, report: CausalityReport,
     output_exprs: dict[sympy.Symbol, sympy.Expr] = {}
     for sensor in (e for e in graph.elements.values() if isinstance(e, Sensor)):
         output_exprs[sympy.Symbol(sensor.name)] = ns.signals[sensor.name]
-    requested = dict(graph.outputs) | dict(outputs or {})
-    for name, expr in requested.items():
-        if not isinstance(name, str) or not name.isidentifier():
-            raise ModelError(f"output name {name!r} is not a valid identifier")
-        symbol = sympy.Symbol(name)
-        if symbol in output_exprs:
-            raise ModelError(f"output {name!r} is defined twice (a sensor has that name)")
-        output_exprs[symbol] = ns.value(_OutputOwner(name), expr, "output")
+    _add_outputs(ns, output_exprs, graph.outputs)
 
-    for symbol in ns.e.values():
-        origins.setdefault(symbol, "bond effort")
     for bond in graph.bonds:
         origins[ns.e[bond.number]] = f"effort on {bond}"
         origins[ns.f[bond.number]] = f"flow on {bond}"
@@ -330,6 +311,24 @@ def build_equations(graph: BondGraph, report: CausalityReport,
         inputs=list(ns.inputs.values()), params=ns.params, outputs=output_exprs,
         prefer_dependent=prefer_dependent, origins=origins,
     )
+
+
+def _add_outputs(ns: _Namespace, exprs: dict, outputs: Mapping[str, Any]) -> None:
+    for name, expr in outputs.items():
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ModelError(f"output name {name!r} is not a valid identifier")
+        symbol = sympy.Symbol(name)
+        if symbol in exprs:
+            raise ModelError(f"output {name!r} is defined twice")
+        exprs[symbol] = ns.value(_OutputOwner(name), expr, "output")
+
+
+def with_outputs(graph: BondGraph, eqset: EquationSet, outputs: Mapping[str, Any]) -> EquationSet:
+    """`eqset` with more outputs, name -> expression (``"e(k)"``, ``"f(m)"``, ...)."""
+    ns = _Namespace(graph)
+    exprs = dict(eqset.outputs)
+    _add_outputs(ns, exprs, outputs)
+    return replace(eqset, outputs=exprs, params=eqset.params | ns.params)
 
 
 class _OutputOwner(Element):
@@ -365,7 +364,7 @@ class EquationListing:
 def listing(graph: BondGraph) -> EquationListing:
     """See `BondGraph.equations`."""
     report = graph.assign_causality()
-    eqset = build_equations(graph, report)
+    eqset = graph.equation_set()
     system = graph.state_equations()
     grouped: dict[str, list[str]] = {}
     for eq in eqset.equations:

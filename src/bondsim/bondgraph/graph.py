@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from os import PathLike
 from typing import TYPE_CHECKING, Any
 
@@ -14,6 +14,7 @@ from ..core.errors import ModelError
 from .elements import Element, Junction, Sensor, TwoPort
 
 if TYPE_CHECKING:
+    from ..core.equations import EquationSet
     from ..core.system import System
     from .causality import CausalityReport
     from .equations import EquationListing
@@ -231,7 +232,14 @@ class BondGraph:
     # -- structure --------------------------------------------------------------------------
     def bonds_of(self, name: str) -> list[Bond]:
         """The bonds at element `name`, in connection order."""
-        return [b for b in self.bonds if name in (b.tail, b.head)]
+        return list(self._cache_get("bonds_at", self._index_bonds).get(name, ()))
+
+    def _index_bonds(self) -> dict[str, list[Bond]]:
+        index: dict[str, list[Bond]] = {}
+        for bond in self.bonds:
+            index.setdefault(bond.tail, []).append(bond)
+            index.setdefault(bond.head, []).append(bond)
+        return index
 
     def two_port_bonds(self, name: str) -> tuple[Bond, Bond]:
         """The bonds at ports 1 and 2 of two-port `name`."""
@@ -340,10 +348,26 @@ class BondGraph:
         return self._cache_get("report", self._assign_causality)
 
     def _assign_causality(self) -> CausalityReport:
-        from .causality import assign_causality
+        from .causality import algebraic_loops, assign_causality
+        from .equations import build_equations
 
         self.validate()
-        return assign_causality(self)
+        report = assign_causality(self)
+        eqset = build_equations(self, report)
+        self._cache["equations"] = eqset
+        return replace(report, algebraic_loops=algebraic_loops(self, eqset))
+
+    def equation_set(self) -> EquationSet:
+        """The flat causal equations this graph hands to the shared structural engine.
+
+        Examples
+        --------
+        >>> bg = BondGraph.from_text("Se:E -> 1:a\n1:a -> R:R1\n1:a -> C:C1")
+        >>> len(bg.equation_set().equations), bg.equation_set().states
+        (7, [q_C1])
+        """
+        self.assign_causality()
+        return self._cache["equations"]
 
     def state_equations(self, outputs: Mapping[str, Any] | None = None) -> System:
         """Derive the state equations as a `System`.
@@ -367,7 +391,7 @@ class BondGraph:
         Matrix([[(E - q_C1/C1)/R1]])
         """
         from ..core.structure import reduce
-        from .equations import build_equations
+        from .equations import with_outputs
 
         key = ("system", tuple(sorted((outputs or {}).items(), key=lambda kv: kv[0])))
         try:
@@ -376,7 +400,9 @@ class BondGraph:
             key = None
         if key is not None and key in self._cache:
             return self._cache[key]
-        eqset = build_equations(self, self.assign_causality(), outputs)
+        eqset = self.equation_set()
+        if outputs:
+            eqset = with_outputs(self, eqset, outputs)
         system = reduce(eqset, name=self.name)
         if key is not None:
             self._cache[key] = system

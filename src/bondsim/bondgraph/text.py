@@ -21,6 +21,8 @@ from __future__ import annotations
 import re
 from typing import TYPE_CHECKING
 
+import sympy
+
 from ..core.errors import ModelError, ParseError
 from ..core.expressions import parse_expression
 from .elements import KINDS, Element, Junction, Sensor
@@ -36,6 +38,10 @@ _ELEMENT = re.compile(rf"(?P<a>{_END}:{_END})(?P<rest>\s.*)?")
 _NAMED = re.compile(r"(?P<word>param|output)\s+(?P<name>\w+)\s*(?:=\s*(?P<value>.+))?")
 _REF = re.compile(r"(?:(?P<kind>\w+):)?(?P<name>[A-Za-z_]\w*)(?:\.(?P<port>[12]))?")
 _PAIR = re.compile(r"\s*(?P<key>[A-Za-z_]\w*)\s*=(?!=)\s*(?P<value>.*?)\s*")
+
+
+# for the syntax check at read time; names are resolved when equations are built
+_ANY_REFERENCE = {kind: (lambda name: sympy.Symbol(name)) for kind in "efqp"}
 
 
 def _split_pairs(text: str) -> list[tuple[str, int]]:
@@ -181,7 +187,7 @@ class _Reader:
     def _check_syntax(self, value: str, column: int, owner: Element | None = None,
                       key: str | None = None) -> None:
         try:
-            parse_expression(value)
+            parse_expression(value, references=_ANY_REFERENCE)
         except ParseError as error:
             where = f"{owner.label}: {key} = {value}: " if owner else ""
             raise self.error(

@@ -315,6 +315,36 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     return reduced, dependent
 
 
+def _underdetermined(eqset: EquationSet, structure: Structure) -> str:
+    """Describe the under-determined part: the unknowns that could be left undetermined."""
+    rows = _incidence(eqset)
+    users: dict = {}
+    for i, row in enumerate(rows):
+        for v in row:
+            users.setdefault(v, []).append(i)
+    unknowns = set(structure.unmatched_unknowns)
+    equations: set = set()
+    frontier = list(unknowns)
+    while frontier:
+        for i in users.get(frontier.pop(), ()):
+            if i not in equations:
+                equations.add(i)
+                w = structure.matching[i]
+                if w not in unknowns:
+                    unknowns.add(w)
+                    frontier.append(w)
+
+    def name(v):
+        return f"{v.name} ({eqset.origins[v]})" if v in eqset.origins else v.name
+
+    origins = ", ".join(dict.fromkeys(eqset.equations[i].origin for i in sorted(equations)))
+    return (
+        f"structurally singular model: {len(equations)} equation(s) ({origins or 'none'}) for "
+        f"{len(unknowns)} unknowns ({', '.join(sorted(map(name, unknowns)))}); "
+        "an equation is missing or one of them should be known"
+    )
+
+
 def reduce(eqset: EquationSet, name: str | None = None) -> System:
     """Reduce an equation set to a `System`.
 
@@ -357,11 +387,7 @@ def reduce(eqset: EquationSet, name: str | None = None) -> System:
     else:  # pragma: no cover - each round removes at least one state
         raise ModelError("constraint elimination did not converge")
     if structure.unmatched_unknowns:
-        names = ", ".join(
-            f"{v.name} ({eqset.origins[v]})" if v in eqset.origins else v.name
-            for v in structure.unmatched_unknowns
-        )
-        raise ModelError(f"structurally singular model: nothing determines {names}")
+        raise ModelError(_underdetermined(eqset, structure))
 
     solution, algebraic, residuals = _solve_blocks(eqset, structure)
     f = [solution.get(derivative_symbol(x), derivative_symbol(x)) for x in eqset.states]

@@ -38,25 +38,31 @@ def _column(exprs: Any, length: int, what: str) -> sympy.Matrix:
 
 
 def _jacobian(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> sympy.MatrixBase:
-    """Sparse Jacobian: each entry differentiated only for the variables it contains.
+    """Sparse Jacobian from the terms of each expression.
 
-    Variables are made real while differentiating so that ``abs`` and ``sign`` have their
-    real derivatives (``d|x|/dx = sign(x)``).
+    A term that is a coefficient times one variable gives its coefficient directly; only the
+    other terms are differentiated, the variables made real so that ``abs`` and ``sign`` have
+    their real derivatives (``d|x|/dx = sign(x)``).
     """
     columns = {x: j for j, x in enumerate(wrt)}
-    symbols = set().union(*(e.free_symbols for e in exprs)) if len(exprs) else set()
-    real = {s: sympy.Dummy(s.name, real=True) for s in symbols}
-    back = {r: s for s, r in real.items()}
-    entries = {}
+    entries: dict[tuple[int, int], list] = {}
     for i, expr in enumerate(exprs):
-        expr_real = expr.xreplace(real)
-        for x in expr.free_symbols:
-            j = columns.get(x)
-            if j is not None:
-                d = expr_real.diff(real[x]).xreplace(back)
+        for term in sympy.Add.make_args(expr):
+            for x in term.free_symbols & columns.keys():
+                coeff, rest = term.as_independent(x, as_Add=False)
+                d = coeff if rest == x else _real_diff(term, x)
                 if d != 0:
-                    entries[i, j] = d
-    return _matrix(len(exprs), len(wrt), entries)
+                    entries.setdefault((i, columns[x]), []).append(d)
+    total = {key: sympy.Add(*terms) for key, terms in entries.items()}
+    return _matrix(len(exprs), len(wrt), {k: v for k, v in total.items() if v != 0})
+
+
+def _real_diff(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr:
+    if not expr.has(sympy.Abs, sympy.sign, sympy.re, sympy.im):
+        return expr.diff(x)
+    real = {s: sympy.Dummy(s.name, real=True) for s in expr.free_symbols}
+    back = {r: s for s, r in real.items()}
+    return expr.xreplace(real).diff(real[x]).xreplace(back)
 
 
 def _matrix(rows: int, cols: int, entries: dict) -> sympy.MatrixBase:
@@ -137,7 +143,7 @@ class System:
         ):
             for s in symbols:
                 if s.name in seen:
-                    raise ModelError(f"name {s.name!r} is used for a {seen[s.name]} and a {role}")
+                    raise ModelError(f"name {s.name!r} is used twice: {seen[s.name]} and {role}")
                 seen[s.name] = role
 
     def _collect_params(self, given: Mapping[Any, Any]) -> dict[sympy.Symbol, Any]:
