@@ -16,8 +16,26 @@ System: 2 states [p_m, q_k], 1 input [F], 0 outputs []
 """
 
 from .bondgraph import (
-    GY, MGY, MSe, MSf, MTF, TF, Bond, BondGraph, C, CausalityReport, De, Df, Dp, Dq, I, One, R,
-    Se, Sf, Zero,
+    GY,
+    MGY,
+    MTF,
+    TF,
+    Bond,
+    BondGraph,
+    C,
+    CausalityReport,
+    De,
+    Df,
+    Dp,
+    Dq,
+    I,
+    MSe,
+    MSf,
+    One,
+    R,
+    Se,
+    Sf,
+    Zero,
 )
 from .core.errors import BondsimError, CausalityError, ModelError, ParseError, SimulationError
 from .core.symbols import t

@@ -1,7 +1,7 @@
 """Bond graphs: elements, causality and state equations."""
 
 from .causality import CausalityReport
-from .elements import GY, MGY, MSe, MSf, MTF, TF, C, De, Df, Dp, Dq, I, One, R, Se, Sf, Zero
+from .elements import GY, MGY, MTF, TF, C, De, Df, Dp, Dq, I, MSe, MSf, One, R, Se, Sf, Zero
 from .graph import Bond, BondGraph
 
 __all__ = [

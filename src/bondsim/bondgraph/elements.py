@@ -50,8 +50,9 @@ class Element:
         self.value: Any = None
         self.causality: str | None = None
         self.prefer: str | None = None
-        #: line of the text model the element's value was given on, for messages
+        #: line and column of the text model where the element's value was given, for messages
         self.line: int | None = None
+        self.column: int | None = None
         for key, value in values.items():
             if value is not None:
                 self.set(key, value)
@@ -196,7 +197,7 @@ class C(Storage):
                          causality=causality, prefer=prefer)
 
 
-class I(Storage):  # noqa: E742 - the textbook name of the element
+class I(Storage):  # the textbook name of the element
     """Inertia (mass, inductance): state ``p_<name>``, ``f = p/inertance`` by default.
 
     Also ``mass`` (the same as inertance) or a nonlinear ``flow = expr(p)``. The default

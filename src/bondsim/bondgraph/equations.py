@@ -20,8 +20,27 @@ from ..core.errors import ModelError, ParseError
 from ..core.expressions import parse_expression
 from ..core.symbols import derivative_symbol, t
 from .elements import (
-    GY, MGY, MSe, MSf, MTF, TF, C, De, Df, Dp, Dq, Element, I, Junction, One, R, Se, Sensor,
-    Sf, Storage, TwoPort, Zero,
+    GY,
+    MGY,
+    MTF,
+    TF,
+    C,
+    De,
+    Df,
+    Dq,
+    Element,
+    I,
+    Junction,
+    MSe,
+    MSf,
+    One,
+    R,
+    Se,
+    Sensor,
+    Sf,
+    Storage,
+    TwoPort,
+    Zero,
 )
 
 if TYPE_CHECKING:
@@ -153,8 +172,11 @@ class _Namespace:
             if isinstance(raw, Number) and not isinstance(raw, bool):
                 return sympy.sympify(raw)
         except ParseError as error:
-            raise ParseError(f"{where}: {error.message}", line=element.line,
-                             column=error.column, source=self.graph.source) from None
+            column = None
+            if element.column is not None and error.column is not None:
+                column = element.column + error.column - 1
+            raise ParseError(f"{where}: {error.message}", line=element.line, column=column,
+                             source=self.graph.source) from None
         except KeyError as error:
             raise ParseError(f"{where}: {error.args[0]}", line=element.line,
                              source=self.graph.source) from None

@@ -231,7 +231,14 @@ class BondGraph:
 
     # -- structure --------------------------------------------------------------------------
     def bonds_of(self, name: str) -> list[Bond]:
-        """The bonds at element `name`, in connection order."""
+        """The bonds at element `name`, in connection order.
+
+        Examples
+        --------
+        >>> bg = BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1")
+        >>> [b.number for b in bg.bonds_of("a")]
+        [1, 2]
+        """
         return list(self._cache_get("bonds_at", self._index_bonds).get(name, ()))
 
     def _index_bonds(self) -> dict[str, list[Bond]]:
@@ -242,7 +249,14 @@ class BondGraph:
         return index
 
     def two_port_bonds(self, name: str) -> tuple[Bond, Bond]:
-        """The bonds at ports 1 and 2 of two-port `name`."""
+        """The bonds at ports 1 and 2 of two-port `name`.
+
+        Examples
+        --------
+        >>> bg = BondGraph.from_text("Se:E -> TF:g\\nTF:g -> R:R1")
+        >>> [b.number for b in bg.two_port_bonds("g")]
+        [1, 2]
+        """
         return self._cache_get("ports", self._assign_ports)[name]
 
     def _assign_ports(self) -> dict[str, tuple[Bond, Bond]]:
@@ -283,6 +297,13 @@ class BondGraph:
         -----
         UserWarning
             When the graph falls into several disconnected pieces.
+
+        Examples
+        --------
+        >>> BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\nR:R1 -> 1:b").validate()
+        Traceback (most recent call last):
+        ...
+        bondsim.core.errors.ModelError: R:R1 has 2 bonds; a one-port takes exactly one
         """
         for element in self.elements.values():
             count = len(self.bonds_of(element.name))
@@ -362,7 +383,7 @@ class BondGraph:
 
         Examples
         --------
-        >>> bg = BondGraph.from_text("Se:E -> 1:a\n1:a -> R:R1\n1:a -> C:C1")
+        >>> bg = BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> C:C1")
         >>> len(bg.equation_set().equations), bg.equation_set().states
         (7, [q_C1])
         """

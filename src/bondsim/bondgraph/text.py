@@ -183,6 +183,7 @@ class _Reader:
             except ModelError as error:
                 raise self.error(str(error), column) from None
             owner.line = self.number
+            owner.column = offset + start + pair.start("value") + 1
 
     def _check_syntax(self, value: str, column: int, owner: Element | None = None,
                       key: str | None = None) -> None:

@@ -113,7 +113,7 @@ def _match(eqset: EquationSet, rows) -> tuple[dict, dict]:
 def _blt(rows, var_of_eq: dict, eq_of_var: dict) -> tuple[Block, ...]:
     graph = nx.DiGraph()
     graph.add_nodes_from(var_of_eq)
-    for i, v in var_of_eq.items():
+    for i in var_of_eq:
         for w in rows[i]:
             j = eq_of_var.get(w)
             if j is not None and j != i:
@@ -176,8 +176,8 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
     return None
 
 
-def _solve_loop(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], origins: str):
-    """Solve a loop linear in its unknowns; None when it is nonlinear."""
+def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], origins: str):
+    """Solve equations linear in `unknowns`; None when they are not linear."""
     names = set(unknowns)
     jac = sympy.Matrix([[r.diff(v) for v in unknowns] for r in residuals])
     if any(entry.free_symbols & names for entry in jac):
@@ -191,9 +191,62 @@ def _solve_loop(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], origi
 
 def _tidy(expr: sympy.Expr) -> sympy.Expr:
     """One rational function for a loop's solution, while that stays cheap."""
-    if sympy.count_ops(expr) > 400:
+    if sympy.count_ops(expr) > 150:
         return expr
     return sympy.factor_terms(sympy.cancel(expr))
+
+
+def _tear(dependencies: nx.DiGraph) -> list[int]:
+    """A small set of loop equations whose removal leaves the rest in causal order (greedy)."""
+    graph = dependencies.copy()
+    tears: list[int] = []
+    while True:
+        cyclic = [c for c in nx.strongly_connected_components(graph) if len(c) > 1]
+        if not cyclic:
+            return sorted(tears)
+        for component in cyclic:
+            sub = graph.subgraph(component)
+            best = max(sorted(component), key=lambda n: sub.in_degree(n) * sub.out_degree(n))
+            tears.append(best)
+            graph.remove_node(best)
+
+
+def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict):
+    """Solve an algebraic loop by tearing.
+
+    The torn unknowns stay symbolic while the other equations are solved in causal order;
+    the torn equations then form a small system in the torn unknowns only, solved exactly
+    when it is linear. Returns (solutions, algebraic variables, residuals): when the small
+    system is nonlinear its unknowns are kept as algebraic variables and everything else is
+    expressed through them.
+    """
+    sides = [(sympy.sympify(eq.lhs).xreplace(known), sympy.sympify(eq.rhs).xreplace(known))
+             for eq in eqs]
+    index = {v: i for i, v in enumerate(unknowns)}
+    dependencies = nx.DiGraph()
+    dependencies.add_nodes_from(range(len(eqs)))
+    for i, (lhs, rhs) in enumerate(sides):
+        for v in (lhs.free_symbols | rhs.free_symbols) & index.keys():
+            if index[v] != i:
+                dependencies.add_edge(index[v], i)
+    tears = _tear(dependencies)
+    torn = [unknowns[i] for i in tears]
+    dependencies.remove_nodes_from(tears)
+    local: dict = {}
+    origins = ", ".join(dict.fromkeys(eq.origin for eq in eqs))
+    for i in nx.lexicographical_topological_sort(dependencies):
+        lhs, rhs = (side.xreplace(local) for side in sides[i])
+        value = _solve_single(lhs, rhs, unknowns[i], eqs[i].origin)
+        if value is None:
+            residuals = [lhs - rhs for lhs, rhs in sides]
+            return {}, list(unknowns), residuals
+        local[unknowns[i]] = value
+    residuals = [(sides[i][0] - sides[i][1]).xreplace(local) for i in tears]
+    values = _solve_linear(residuals, torn, origins)
+    if values is None:
+        return local, torn, residuals
+    solved = dict(zip(torn, values))
+    return {v: _tidy(e.xreplace(solved)) for v, e in local.items()} | solved, [], []
 
 
 def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None):
@@ -213,14 +266,10 @@ def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None):
             else:
                 solution[v] = value
             continue
-        block_residuals = [eq.residual.xreplace(solution) for eq in eqs]
-        origins = ", ".join(dict.fromkeys(eq.origin for eq in eqs))
-        values = _solve_loop(block_residuals, list(block.unknowns), origins)
-        if values is None:
-            algebraic.extend(block.unknowns)
-            residuals.extend(block_residuals)
-        else:
-            solution.update(zip(block.unknowns, values))
+        solved, kept, kept_residuals = _solve_loop(eqs, list(block.unknowns), solution)
+        solution.update(solved)
+        algebraic.extend(kept)
+        residuals.extend(kept_residuals)
     return solution, algebraic, residuals
 
 
@@ -268,7 +317,7 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
             raise ModelError(f"no state left to eliminate for the constraint {g} = 0")
         chosen.append(candidates[0])
     exprs = [g for _, g in constraints]
-    values = _solve_loop(exprs, chosen, "the storage constraints")
+    values = _solve_linear(exprs, chosen, "the storage constraints")
     if values is None:
         solutions = sympy.solve(exprs, chosen, dict=True)
         if len(solutions) != 1:

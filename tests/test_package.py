@@ -1,0 +1,64 @@
+"""The package as a whole: import cost, public names, docstrings, the demo command."""
+
+import inspect
+import subprocess
+import sys
+
+import bondsim
+
+PUBLIC = [
+    "BondGraph", "Se", "Sf", "MSe", "MSf", "R", "C", "I", "TF", "GY", "MTF", "MGY", "Zero",
+    "One", "De", "Df", "Dq", "Dp", "System", "LinearSystem", "BondsimError", "ModelError",
+    "CausalityError", "ParseError", "SimulationError",
+]
+
+
+def test_import_is_fast_and_light():
+    code = (
+        "import sys, time; start = time.perf_counter(); import bondsim; "
+        "print(time.perf_counter() - start); "
+        "print(any(m in sys.modules for m in ('control', 'matplotlib')))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert float(out[0]) < 1.0
+    assert out[1] == "False"
+
+
+def test_public_names():
+    for name in PUBLIC:
+        assert hasattr(bondsim, name), name
+
+
+def test_public_callables_document_an_example():
+    missing = []
+    for name in PUBLIC:
+        obj = getattr(bondsim, name)
+        if issubclass(obj, Exception):
+            continue
+        members = [obj] + [
+            member for attr, member in vars(obj).items()
+            if not attr.startswith("_") and inspect.isfunction(member)
+        ]
+        missing += [
+            f"{name}.{m.__name__}" for m in members if "Examples" not in (m.__doc__ or "")
+            and m.__name__ not in ("set", "other", "port")
+        ]
+    assert not missing, missing
+
+
+def test_demo_command_prints_the_textbook_model():
+    out = subprocess.run([sys.executable, "-m", "bondsim.cli", "demo"], capture_output=True,
+                         text=True, check=True).stdout
+    assert "dp_m/dt = F - b*p_m/m - k*q_k" in out
+    assert "A = [[-b/m, -k], [1/m, 0]]" in out
+    assert "C = [[0, k]]" in out
+
+
+def test_cli_error_exit_code(tmp_path):
+    model = tmp_path / "bad.bg"
+    model.write_text("Se:E -> Q:x\n")
+    result = subprocess.run([sys.executable, "-m", "bondsim.cli", "equations", str(model)],
+                            capture_output=True, text=True)
+    assert result.returncode == 1
+    assert "line 1" in result.stderr and "unknown element kind 'Q'" in result.stderr
