@@ -13,16 +13,13 @@ PUBLIC = [
 ]
 
 
-def test_import_is_fast_and_light():
-    code = (
-        "import sys, time; start = time.perf_counter(); import bondsim; "
-        "print(time.perf_counter() - start); "
-        "print(any(m in sys.modules for m in ('control', 'matplotlib')))"
-    )
+def test_import_stays_light():
+    """`import bondsim` loads none of the optional or heavy libraries (timing: benchmarks/)."""
+    heavy = ("control", "matplotlib", "networkx", "pandas", "scikits", "sksundae")
+    code = f"import sys, bondsim; print([m for m in {heavy!r} if m in sys.modules])"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.split()
-    assert float(out[0]) < 1.0
-    assert out[1] == "False"
+                         check=True).stdout.strip()
+    assert out == "[]"
 
 
 def test_public_names():

@@ -204,6 +204,11 @@ def test_function_names_are_not_plain_names():
         parse_expression("sin*2")
 
 
+_RUNNERS = [(os, "system"), (os, "popen"), (subprocess, "Popen"), (builtins, "eval"),
+            (builtins, "exec"), (builtins, "open"), (sympy, "sympify"),
+            (sympy.parsing.sympy_parser, "parse_expr")]  # fmt: skip
+
+
 @contextlib.contextmanager
 def nothing_may_run(monkeypatch):
     """Fail the test if the parser reaches a way of running code or of parsing strings."""
@@ -212,9 +217,7 @@ def nothing_may_run(monkeypatch):
         pytest.fail(f"executed: {args!r}")
 
     with monkeypatch.context() as patch:
-        for module, name in [(os, "system"), (os, "popen"), (subprocess, "Popen"),
-                             (builtins, "eval"), (builtins, "exec"), (builtins, "open"),
-                             (sympy, "sympify"), (sympy.parsing.sympy_parser, "parse_expr")]:  # fmt: skip
+        for module, name in _RUNNERS:
             patch.setattr(module, name, forbidden)
         yield
 

@@ -71,6 +71,10 @@ class _Namespace:
             for e in graph.elements.values()
             if isinstance(e, (Se, Sf)) and e.value is None
         }
+        for name in graph.inputs:
+            if name in graph.elements or name in self.inputs:
+                raise ModelError(f"input {name!r} is also the name of an element")
+            self.inputs[name] = sympy.Symbol(name)
         self.params: dict[sympy.Symbol, Any] = {}
         self.signals: dict[str, sympy.Expr] = {}
         self.sensor_states: list[tuple[sympy.Symbol, sympy.Expr, Sensor]] = []
@@ -324,14 +328,18 @@ def build_equations(graph: BondGraph, report: CausalityReport) -> EquationSet:
         output_exprs[sympy.Symbol(sensor.name)] = ns.signals[sensor.name]
     _add_outputs(ns, output_exprs, graph.outputs)
 
+    names: dict[sympy.Symbol, str] = {}
     for bond in graph.bonds:
         origins[ns.e[bond.number]] = f"effort on {bond}"
         origins[ns.f[bond.number]] = f"flow on {bond}"
+        ends = [n for n in (bond.head, bond.tail) if graph.elements[n].ports == 1]
+        label = ends[0] if ends else f"{bond.tail}_{bond.head}"
+        names[ns.e[bond.number]], names[ns.f[bond.number]] = f"e_{label}", f"f_{label}"
     algebraic = [v for b in graph.bonds for v in (ns.e[b.number], ns.f[b.number])]
     return EquationSet(
         states=states, algebraic=algebraic, equations=equations,
         inputs=list(ns.inputs.values()), params=ns.params, outputs=output_exprs,
-        prefer_dependent=prefer_dependent, origins=origins,
+        prefer_dependent=prefer_dependent, origins=origins, names=names,
     )
 
 

@@ -8,8 +8,6 @@ from dataclasses import dataclass, replace
 from os import PathLike
 from typing import TYPE_CHECKING, Any
 
-import networkx as nx
-
 from ..core.errors import ModelError
 from .elements import Element, Junction, Sensor, TwoPort
 
@@ -94,6 +92,8 @@ class BondGraph:
         self.params: dict[str, Any] = dict(params or {})
         #: declared outputs, name -> expression
         self.outputs: dict[str, Any] = {}
+        #: declared input signals besides the sources (e.g. a valve opening in a modulus)
+        self.inputs: list[str] = []
         #: file or text the graph was read from, for messages
         self.source: str | None = None
         self._version = 0
@@ -318,6 +318,8 @@ class BondGraph:
             if isinstance(element, Sensor):
                 self._check_sensor(element)
         self._assign_ports()
+        import networkx as nx  # lazily: keeps `import bondsim` light
+
         pieces = list(nx.connected_components(self._undirected()))
         if len(pieces) > 1:
             listing = "; ".join(", ".join(sorted(p)) for p in pieces)
@@ -335,7 +337,9 @@ class BondGraph:
                 "or a one-port element"
             )
 
-    def _undirected(self) -> nx.Graph:
+    def _undirected(self):
+        import networkx as nx
+
         graph = nx.Graph()
         graph.add_nodes_from(self.elements)
         graph.add_edges_from((b.tail, b.head) for b in self.bonds)

@@ -9,6 +9,7 @@ One statement a line; ``#`` starts a comment::
     1:v -> Df:speed              # a sensor attaches; it adds no bond
     R:b  resistance = 2          # an element and its values, without a bond
     param k = 100                # a parameter and its default
+    input opening                # an input signal besides the sources
     output Fk = e(k)             # an output
 
 An end is ``KIND:NAME`` (kinds Se Sf MSe MSf R C I TF GY MTF MGY 0 1 De Df Dq Dp) or the bare
@@ -35,7 +36,7 @@ __all__ = ["parse_bond_graph"]
 _END = r"[\w:.]+"
 _BOND = re.compile(rf"(?P<a>{_END})\s*(?P<arrow>\|->|->\||->)\s*(?P<b>{_END})(?P<rest>.*)")
 _ELEMENT = re.compile(rf"(?P<a>{_END}:{_END})(?P<rest>\s.*)?")
-_NAMED = re.compile(r"(?P<word>param|output)\s+(?P<name>\w+)\s*(?:=\s*(?P<value>.+))?")
+_NAMED = re.compile(r"(?P<word>param|output|input)\s+(?P<name>\w+)\s*(?:=\s*(?P<value>.+))?")
 _REF = re.compile(r"(?:(?P<kind>\w+):)?(?P<name>[A-Za-z_]\w*)(?:\.(?P<port>[12]))?")
 _PAIR = re.compile(r"\s*(?P<key>[A-Za-z_]\w*)\s*=(?!=)\s*(?P<value>.*?)\s*")
 
@@ -92,6 +93,10 @@ class _Reader:
                 self._check_syntax(value, offset + named.start("value"))
             if named["word"] == "param":
                 self.graph.params[named["name"]] = value
+            elif named["word"] == "input":
+                if value is not None:
+                    raise self.error("an input takes no value: input NAME")
+                self.graph.inputs.append(named["name"])
             elif value is None:
                 raise self.error("an output needs an expression: output NAME = expression")
             else:

@@ -71,6 +71,9 @@ class EquationSet:
         States to eliminate first when the states are constrained (derivative causality).
     origins : dict
         State or algebraic symbol -> what it belongs to, for messages.
+    names : dict
+        Unknown -> the name it takes if it survives as an algebraic variable of a DAE (the
+        front end's internal names, such as a bond's ``e[3]``, are not for users).
     """
 
     states: list[sympy.Symbol]
@@ -81,6 +84,7 @@ class EquationSet:
     outputs: dict[sympy.Symbol, sympy.Expr] = field(default_factory=dict)
     prefer_dependent: list[sympy.Symbol] = field(default_factory=list)
     origins: dict[sympy.Symbol, str] = field(default_factory=dict)
+    names: dict[sympy.Symbol, str] = field(default_factory=dict)
     time: sympy.Symbol = t
 
     @property

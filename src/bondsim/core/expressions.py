@@ -33,20 +33,14 @@ MAX_SECONDS = 2.0  # sympy's own evaluation of nested constants can be slow
 _MAX_BITS = 1024
 _MAX_MAGNITUDE = 1.8e308
 
-_UNARY = {
-    **{name: getattr(sympy, name) for name in ("sin", "cos", "tan", "asin", "acos", "atan",
-       "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "exp", "sqrt", "sign", "floor",
-       "ceiling")},
-    "ln": sympy.log, "abs": sympy.Abs, "ceil": sympy.ceiling, "heaviside": sympy.Heaviside,
-}  # fmt: skip
-# name -> (sympy function, least and most number of arguments; None = no upper limit)
+_UNARY = "sin cos tan asin acos atan sinh cosh tanh asinh acosh atanh exp sqrt sign floor ceiling"
+# name -> (sympy function, least and most number of arguments; None: no upper limit)
 _FUNCTIONS: dict[str, tuple[Callable[..., sympy.Expr], int, int | None]] = {
-    **{name: (function, 1, 1) for name, function in _UNARY.items()},
-    "atan2": (sympy.atan2, 2, 2),
-    "log": (sympy.log, 1, 2),
-    "min": (sympy.Min, 2, None),
-    "max": (sympy.Max, 2, None),
-}
+    **{name: (getattr(sympy, name), 1, 1) for name in _UNARY.split()},
+    "ln": (sympy.log, 1, 1), "abs": (sympy.Abs, 1, 1), "ceil": (sympy.ceiling, 1, 1),
+    "heaviside": (sympy.Heaviside, 1, 1), "atan2": (sympy.atan2, 2, 2), "log": (sympy.log, 1, 2),
+    "min": (sympy.Min, 2, None), "max": (sympy.Max, 2, None),
+}  # fmt: skip
 _ARITHMETIC = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
                ast.Div: operator.truediv, ast.Pow: operator.pow}  # fmt: skip
 _OPERATORS = {ast.FloorDiv: "//", ast.Mod: "%", ast.MatMult: "@", ast.LShift: "<<",
@@ -297,7 +291,8 @@ class _Parser:
         except KeyError as exc:
             # A KeyError that says something (not just the missing key) keeps its message.
             given = exc.args[0] if exc.args else None
-            raise self.error(node, given if isinstance(given, str) and " " in given else unknown)
+            message = given if isinstance(given, str) and " " in given else unknown
+            raise self.error(node, message) from exc
         return self.expression(value, node)
 
     def expression(self, value: object, node: ast.AST) -> sympy.Expr:

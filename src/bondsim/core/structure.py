@@ -11,7 +11,6 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 
-import networkx as nx
 import sympy
 
 from .equations import Equation, EquationSet
@@ -111,6 +110,8 @@ def _match(eqset: EquationSet, rows) -> tuple[dict, dict]:
 
 
 def _blt(rows, var_of_eq: dict, eq_of_var: dict) -> tuple[Block, ...]:
+    import networkx as nx  # lazily: keeps `import bondsim` light
+
     graph = nx.DiGraph()
     graph.add_nodes_from(var_of_eq)
     for i in var_of_eq:
@@ -196,8 +197,10 @@ def _tidy(expr: sympy.Expr) -> sympy.Expr:
     return sympy.factor_terms(sympy.cancel(expr))
 
 
-def _tear(dependencies: nx.DiGraph) -> list[int]:
+def _tear(dependencies) -> list[int]:
     """A small set of loop equations whose removal leaves the rest in causal order (greedy)."""
+    import networkx as nx
+
     graph = dependencies.copy()
     tears: list[int] = []
     while True:
@@ -220,6 +223,8 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict):
     system is nonlinear its unknowns are kept as algebraic variables and everything else is
     expressed through them.
     """
+    import networkx as nx
+
     sides = [(sympy.sympify(eq.lhs).xreplace(known), sympy.sympify(eq.rhs).xreplace(known))
              for eq in eqs]
     index = {v: i for i, v in enumerate(unknowns)}
@@ -359,6 +364,7 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
         outputs={y: sympy.sympify(e).xreplace(dependent) for y, e in eqset.outputs.items()},
         prefer_dependent=[x for x in eqset.prefer_dependent if x not in dependent],
         origins=eqset.origins,
+        names=eqset.names,
         time=eqset.time,
     )
     return reduced, dependent
@@ -450,6 +456,18 @@ def reduce(eqset: EquationSet, name: str | None = None) -> System:
                 f"internal error: {what} contain unresolved variables "
                 f"{', '.join(sorted(s.name for s in stray))}; please report this model"
             )
+    taken = {s.name for s in allowed | set(eqset.outputs)}
+    renamed = {}
+    for z in algebraic:
+        public = eqset.names.get(z)
+        if public and public not in taken:
+            renamed[z] = sympy.Symbol(public)
+            taken.add(public)
+    if renamed:
+        f, g, residuals, algebraic = (
+            [sympy.sympify(e).xreplace(renamed) for e in exprs]
+            for exprs in (f, g, residuals, algebraic)
+        )
     return System(
         states=eqset.states, f=f, inputs=eqset.inputs, outputs=list(eqset.outputs), g=g,
         params=eqset.params, algebraic=algebraic, residuals=residuals, dependent=dependent,
