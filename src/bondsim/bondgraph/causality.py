@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..core.equations import EquationSet
 from ..core.errors import CausalityError, ModelError
-from ..core.structure import analyze
+from ..core.structure import Structure
 from .elements import GY, TF, C, Element, I, One, R, Se, Sf, Storage, Zero
 
 if TYPE_CHECKING:
@@ -269,10 +269,11 @@ def assign_causality(graph: BondGraph) -> CausalityReport:
     )
 
 
-def algebraic_loops(graph: BondGraph, eqset: EquationSet) -> list[list[str]]:
-    """The elements of each algebraic loop the shared structural engine finds in `eqset`."""
+def algebraic_loops(graph: BondGraph, eqset: EquationSet,
+                    structure: Structure) -> list[list[str]]:
+    """The elements of each algebraic loop the shared structural engine found in `eqset`."""
     loops = []
-    for block in analyze(eqset).loops:
+    for block in structure.loops:
         names = dict.fromkeys(eqset.equations[i].origin.split(":", 1)[1]
                               for i in block.equations)
         loops.append([n for n in names if not isinstance(graph.elements[n], (Zero, One))])

@@ -373,14 +373,16 @@ class BondGraph:
         return self._cache_get("report", self._assign_causality)
 
     def _assign_causality(self) -> CausalityReport:
+        from ..core.structure import analyze
         from .causality import algebraic_loops, assign_causality
         from .equations import build_equations
 
         self.validate()
         report = assign_causality(self)
         eqset = build_equations(self, report)
-        self._cache["equations"] = eqset
-        return replace(report, algebraic_loops=algebraic_loops(self, eqset))
+        structure = analyze(eqset)
+        self._cache["equations"], self._cache["structure"] = eqset, structure
+        return replace(report, algebraic_loops=algebraic_loops(self, eqset, structure))
 
     def equation_set(self) -> EquationSet:
         """The flat causal equations this graph hands to the shared structural engine.
@@ -426,9 +428,10 @@ class BondGraph:
         if key is not None and key in self._cache:
             return self._cache[key]
         eqset = self.equation_set()
+        structure = self._cache["structure"]
         if outputs:
             eqset = with_outputs(self, eqset, outputs)
-        system = reduce(eqset, name=self.name)
+        system = reduce(eqset, name=self.name, structure=structure)
         if key is not None:
             self._cache[key] = system
         return system

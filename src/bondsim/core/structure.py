@@ -400,7 +400,8 @@ def _underdetermined(eqset: EquationSet, structure: Structure) -> str:
     )
 
 
-def reduce(eqset: EquationSet, name: str | None = None) -> System:
+def reduce(eqset: EquationSet, name: str | None = None,
+           structure: Structure | None = None) -> System:
     """Reduce an equation set to a `System`.
 
     Constrained states are eliminated (their dependency is kept in ``System.dependent``),
@@ -412,6 +413,8 @@ def reduce(eqset: EquationSet, name: str | None = None) -> System:
     eqset : EquationSet
     name : str, optional
         Name of the resulting System.
+    structure : Structure, optional
+        The result of ``analyze(eqset)`` when the caller has it already.
 
     Returns
     -------
@@ -434,10 +437,11 @@ def reduce(eqset: EquationSet, name: str | None = None) -> System:
     """
     dependent: dict = {}
     for _ in range(len(eqset.states) + 1):
-        structure = analyze(eqset)
+        structure = structure or analyze(eqset)
         if not structure.unmatched_equations:
             break
         eqset, new = _eliminate_constrained_states(eqset, structure)
+        structure = None
         dependent = {x: h.xreplace(new) for x, h in dependent.items()} | new
     else:  # pragma: no cover - each round removes at least one state
         raise ModelError("constraint elimination did not converge")
