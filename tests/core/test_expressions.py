@@ -116,9 +116,12 @@ def test_names_from_a_mapping():
     assert info.value.column == 5
 
 
-def test_a_string_in_the_mapping_is_not_parsed():
-    with pytest.raises(ParseError, match="does not stand for an expression"):
-        parse_expression("k", {"k": "__import__('os')"})
+@pytest.mark.parametrize("value", ["__import__('os')", True, None, sympy.true, [1]])
+def test_a_value_that_is_not_an_expression_is_refused(value, monkeypatch):
+    with nothing_may_run(monkeypatch), pytest.raises(ParseError, match="not stand for"):
+        parse_expression("2*k", {"k": value})
+    with pytest.raises(ParseError, match="not stand for"):
+        parse_expression("2*k", lambda name: value)
 
 
 def test_names_from_a_callable():

@@ -38,13 +38,22 @@ class _Assignment:
         self.trail: list[int] = []
         self.bonds_at = {name: graph.bonds_of(name) for name in graph.elements}
 
-    def set(self, bond: Bond, receiver: str, cause: str) -> None:
+    def set(self, bond: Bond, receiver: str, cause: str, via: Element | None = None) -> None:
         current = self.receiver.get(bond.number)
         if current is not None:
             if current != receiver:
+                first = self.cause[bond.number]
+                if via is None:
+                    ends = [self.graph.elements[n] for n in (bond.head, bond.tail)]
+                    via = next((e for e in ends if isinstance(e, (Zero, One))), None)
+                where = f" at {via.label}" if via is not None else f" on {bond}"
+                if isinstance(via, (Zero, One)):
+                    what = f" both impose its {'effort' if isinstance(via, Zero) else 'flow'}"
+                else:
+                    what = " impose contradicting causality"
                 raise _Conflict(
-                    f"causal conflict on {bond}: {self.cause[bond.number]} makes "
-                    f"{current} receive its effort but {cause} makes {receiver} receive it"
+                    f"causal conflict{where}: {first} and {cause}{what} ({bond}); remove one "
+                    "of them or put a storage or resistor element between them"
                 )
             return
         self.receiver[bond.number] = receiver
@@ -83,11 +92,12 @@ class _Assignment:
             if len(strongs) > 1:
                 causes = " and ".join(f"{self.cause[b.number]} ({b})" for b in strongs)
                 raise _Conflict(f"causal conflict at {element.label}: {causes} both impose "
-                                f"its {what}")
+                                f"its {what}; remove one of them or put a storage or resistor "
+                                "element between them")
             if strongs:
                 for b in free:
                     self.set(b, b.other(name) if isinstance(element, Zero) else name,
-                             self.cause[strongs[0].number])
+                             self.cause[strongs[0].number], element)
             elif not free:
                 causes = ", ".join(sorted({self.cause[b.number] for b in bonds}))
                 raise _Conflict(f"causal conflict at {element.label}: no bond imposes its "
@@ -95,7 +105,7 @@ class _Assignment:
             elif len(free) == 1:
                 b = free[0]
                 cause = ", ".join(sorted({self.cause[x.number] for x in assigned}))
-                self.set(b, name if isinstance(element, Zero) else b.other(name), cause)
+                self.set(b, name if isinstance(element, Zero) else b.other(name), cause, element)
         elif isinstance(element, (TF, GY)):
             assigned = [b for b in bonds if b.number in self.receiver]
             if not assigned:
@@ -106,7 +116,8 @@ class _Assignment:
             other_in = first_in if isinstance(element, GY) else not first_in
             for b in bonds:
                 if b is not first:
-                    self.set(b, name if other_in else b.other(name), self.cause[first.number])
+                    self.set(b, name if other_in else b.other(name), self.cause[first.number],
+                             element)
 
 
 @dataclass(frozen=True)

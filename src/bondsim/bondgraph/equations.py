@@ -406,10 +406,16 @@ def listing(graph: BondGraph) -> EquationListing:
         grouped.setdefault(eq.origin, []).append(text)
     n = len(eqset.equations)
     kept = len(system.states) + len(system.algebraic)
+
+    def count(k: int, word: str) -> str:
+        return f"{k} {word}{'' if k == 1 else 's'}"
+
     summary = (
-        f"{n} equations in {len(eqset.unknowns)} unknowns: {len(system.states)} state "
-        f"equations, {len(system.dependent)} dependent storage, "
-        f"{len(report.algebraic_loops)} algebraic loops, {len(system.algebraic)} algebraic "
-        f"residuals; {n - kept - len(system.dependent)} equations eliminated by substitution"
+        f"{count(n, 'equation')} in {count(len(eqset.unknowns), 'unknown')}: "
+        f"{count(len(system.states), 'state equation')}, "
+        f"{len(system.dependent)} dependent storage, "
+        f"{count(len(report.algebraic_loops), 'algebraic loop')}, "
+        f"{count(len(system.algebraic), 'algebraic residual')}; "
+        f"{count(n - kept - len(system.dependent), 'equation')} eliminated by substitution"
     )
     return EquationListing(tuple((k, tuple(v)) for k, v in grouped.items()), summary)

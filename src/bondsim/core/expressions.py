@@ -150,8 +150,6 @@ class _Parser:
             raise ParseError(f"expression is nested too deeply: '{self.text[:40]}'") from None
         return self.visit(tree.body, 1)
 
-    # --- positions and errors -------------------------------------------------------------
-
     def index(self, node: ast.AST, end: bool = False) -> int:
         """Index in `text` where `node` starts, or ends; ast counts UTF-8 bytes of `source`."""
         offset = node.end_col_offset if end else node.col_offset
@@ -173,8 +171,6 @@ class _Parser:
         i = self.origin[min(exc.offset - 1, len(self.source))] if exc.offset else len(self.text)
         at = f"at '{self.text[i : i + 20]}'" if i < len(self.text) else f"in '{self.text[:40]}'"
         return self.error(i, f"{exc.msg} {at}")
-
-    # --- the walk -------------------------------------------------------------------------
 
     def visit(self, node: ast.AST, depth: int) -> sympy.Expr:
         if depth > MAX_DEPTH:
@@ -279,8 +275,6 @@ class _Parser:
         except (ArithmeticError, ValueError, TypeError, NotImplementedError) as exc:
             raise self.error(node, f"cannot evaluate '{self.fragment(node)}': {exc}") from None
 
-    # --- values ---------------------------------------------------------------------------
-
     def resolve(self, resolver: Callable, ident: str, node: ast.AST, unknown: str) -> sympy.Expr:
         """Call a name or reference resolver, reporting its failures at `node`."""
         try:
@@ -296,8 +290,8 @@ class _Parser:
         return self.expression(value, node)
 
     def expression(self, value: object, node: ast.AST) -> sympy.Expr:
-        if isinstance(value, int | float):
-            value = sympy.sympify(value)
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            value = sympy.Integer(value) if isinstance(value, int) else sympy.Float(value)
         if not isinstance(value, sympy.Expr):
             raise self.error(node, f"'{self.fragment(node)}' does not stand for an expression")
         return value
