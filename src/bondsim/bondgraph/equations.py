@@ -206,6 +206,8 @@ def build_equations(graph: BondGraph, report: CausalityReport) -> EquationSet:
     dynamic = set(ns.states.values()) | set(ns.inputs.values()) | set(
         ns.e.values()) | set(ns.f.values()) | {s for s, _, _ in ns.sensor_states}
 
+    energy: dict[str, dict[str, sympy.Expr]] = {"stored": {}, "supplied": {}, "dissipated": {}}
+
     def add(lhs, rhs, element, solve_for):
         equations.append(Equation(lhs, rhs, element.label, solve_for))
 
@@ -225,6 +227,11 @@ def build_equations(graph: BondGraph, report: CausalityReport) -> EquationSet:
             e, f = ns.e[bond.number], ns.f[bond.number]
             s = _sign(element, bond, element.orientation == "in")
             effort_in = receiver[bond.number] == element.name
+            power_in = e * f if bond.head == element.name else -e * f
+            if isinstance(element, (Se, Sf)):
+                energy["supplied"][element.name] = -power_in
+            elif isinstance(element, R):
+                energy["dissipated"][element.name] = power_in
             if isinstance(element, Se):
                 value = ns.inputs.get(element.name)
                 if value is None:
@@ -273,6 +280,7 @@ def build_equations(graph: BondGraph, report: CausalityReport) -> EquationSet:
                         law = x / ns.value(element, raw, "compliance")
                     add(e, law, element, e if integral else None)
                     add(dx, s * f, element, dx if integral else f)
+                    energy["stored"][element.name] = _stored(law.xreplace({e: 0, f: 0}), x)
                 else:
                     if element.key == "flow":
                         law = ns.value(element, raw, "flow", local)
@@ -280,6 +288,7 @@ def build_equations(graph: BondGraph, report: CausalityReport) -> EquationSet:
                         law = x / ns.value(element, raw, element.key or "inertance")
                     add(f, s * law, element, f if integral else None)
                     add(dx, e, element, dx if integral else e)
+                    energy["stored"][element.name] = _stored(law, x)
         elif isinstance(element, TwoPort):
             b1, b2 = graph.two_port_bonds(element.name)
             e1, f1, e2, f2 = ns.e[b1.number], ns.f[b1.number], ns.e[b2.number], ns.f[b2.number]
@@ -339,8 +348,22 @@ def build_equations(graph: BondGraph, report: CausalityReport) -> EquationSet:
     return EquationSet(
         states=states, algebraic=algebraic, equations=equations,
         inputs=list(ns.inputs.values()), params=ns.params, outputs=output_exprs,
-        prefer_dependent=prefer_dependent, origins=origins, names=names,
+        prefer_dependent=prefer_dependent, origins=origins, names=names, energy=energy,
     )
+
+
+def _stored(law: sympy.Expr, x: sympy.Symbol) -> sympy.Expr:
+    """Energy stored as the integral of the constitutive law over the state, from 0 to x.
+
+    Linear laws integrate by formula; others through sympy, and NaN marks one sympy cannot
+    integrate (the energy audit then reports it unavailable).
+    """
+    coeff, rest = law.as_independent(x, as_Add=False)
+    if rest == x:
+        return coeff * x**2 / 2
+    s = sympy.Dummy("s")
+    stored = sympy.integrate(law.xreplace({x: s}), (s, 0, x))
+    return sympy.nan if stored.has(sympy.Integral) else stored
 
 
 def _add_outputs(ns: _Namespace, exprs: dict, outputs: Mapping[str, Any]) -> None:

@@ -74,6 +74,9 @@ class EquationSet:
     names : dict
         Unknown -> the name it takes if it survives as an algebraic variable of a DAE (the
         front end's internal names, such as a bond's ``e[3]``, are not for users).
+    energy : dict
+        For energy audits: ``{"stored": {name: energy}, "supplied": {name: power},
+        "dissipated": {name: power}}``, expressions in any of the variables.
     """
 
     states: list[sympy.Symbol]
@@ -85,6 +88,7 @@ class EquationSet:
     prefer_dependent: list[sympy.Symbol] = field(default_factory=list)
     origins: dict[sympy.Symbol, str] = field(default_factory=dict)
     names: dict[sympy.Symbol, str] = field(default_factory=dict)
+    energy: dict[str, dict[str, sympy.Expr]] = field(default_factory=dict)
     time: sympy.Symbol = t
 
     @property

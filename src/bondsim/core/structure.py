@@ -304,6 +304,11 @@ def _constraints(eqset: EquationSet, structure: Structure):
     return constraints
 
 
+def _substitute_energy(energy: dict, values: dict) -> dict:
+    return {kind: {name: sympy.sympify(e).xreplace(values) for name, e in terms.items()}
+            for kind, terms in energy.items()}
+
+
 def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     """Replace constrained states by expressions of the others (derivative causality)."""
     constraints = _constraints(eqset, structure)
@@ -362,6 +367,7 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
         inputs=inputs,
         params=eqset.params,
         outputs={y: sympy.sympify(e).xreplace(dependent) for y, e in eqset.outputs.items()},
+        energy=_substitute_energy(eqset.energy, dependent),
         prefer_dependent=[x for x in eqset.prefer_dependent if x not in dependent],
         origins=eqset.origins,
         names=eqset.names,
@@ -451,6 +457,7 @@ def reduce(eqset: EquationSet, name: str | None = None,
     solution, algebraic, residuals = _solve_blocks(eqset, structure)
     f = [solution.get(derivative_symbol(x), derivative_symbol(x)) for x in eqset.states]
     g = [sympy.sympify(expr).xreplace(solution) for expr in eqset.outputs.values()]
+    energy = _substitute_energy(eqset.energy, solution)
     allowed = set(eqset.states) | set(eqset.inputs) | set(eqset.params) | {eqset.time}
     allowed |= set(algebraic)
     for what, exprs in (("state equations", f), ("outputs", g), ("residuals", residuals)):
@@ -472,8 +479,9 @@ def reduce(eqset: EquationSet, name: str | None = None,
             [sympy.sympify(e).xreplace(renamed) for e in exprs]
             for exprs in (f, g, residuals, algebraic)
         )
+        energy = _substitute_energy(energy, renamed)
     return System(
         states=eqset.states, f=f, inputs=eqset.inputs, outputs=list(eqset.outputs), g=g,
         params=eqset.params, algebraic=algebraic, residuals=residuals, dependent=dependent,
-        name=name,
+        energy=energy or None, name=name,
     )

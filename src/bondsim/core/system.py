@@ -93,6 +93,9 @@ class System:
     dependent : dict, optional
         States eliminated by constraints (derivative causality), symbol -> expression of the
         remaining states and inputs.
+    energy : dict, optional
+        For energy audits: ``{"stored": {name: energy}, "supplied": {name: power},
+        "dissipated": {name: power}}`` as expressions of the model's variables.
     name : str, optional
 
     Examples
@@ -118,6 +121,7 @@ class System:
         algebraic: Sequence[Any] | None = None,
         residuals: Sequence[Any] | None = None,
         dependent: Mapping[sympy.Symbol, sympy.Expr] | None = None,
+        energy: Mapping[str, Mapping[str, Any]] | None = None,
         name: str | None = None,
     ):
         self.states = _symbols(states, "states")
@@ -128,6 +132,9 @@ class System:
         self.g = _column(g, len(self.outputs), "g")
         self.residuals = _column(residuals, len(self.algebraic), "residuals")
         self.dependent = dict(dependent or {})
+        self.energy = (
+            {kind: dict(terms) for kind, terms in energy.items()} if energy is not None else None
+        )
         self.name = name
         self.time = t
         self._check_names()
@@ -250,6 +257,55 @@ class System:
             *matrices, states=self.states, inputs=self.inputs, outputs=self.outputs,
             params=self.params,
         )
+
+    def simulate(self, t: Any, x0: Any = None, inputs: Any = None, params: Any = None,
+                 method: str | None = None, rtol: float = 1e-6, atol: float = 1e-9,
+                 max_step: float = float("inf"), events: Any = None, z0: Any = None):
+        """Integrate the model over time.
+
+        Parameters
+        ----------
+        t : float, (t0, t_end) or array
+            End time, span (1001 evenly spaced outputs), or the output times.
+        x0 : mapping or sequence, optional
+            Initial states by name, symbol or position; missing ones are zero.
+        inputs : mapping, optional
+            Input name -> number, callable ``u(t)``, signal (`bondsim.signals`) or signal text
+            such as ``"step(1, t0=1)"``; missing inputs are zero.
+        params : mapping, optional
+            Parameter values, overriding the defaults.
+        method : str, optional
+            ``RK45``, ``RK23``, ``DOP853``, ``Radau``, ``BDF``, ``LSODA`` (scipy; the default
+            for ODEs), ``CVODE`` or ``IDA`` (SUNDIALS, the ``[dae]`` extra; IDA is the default
+            and the only choice for models with algebraic variables).
+        rtol, atol, max_step : float
+        events : list of `bondsim.Event`, optional
+            Zero crossings that stop the run or reset states.
+        z0 : mapping or sequence, optional
+            Initial guess of the algebraic variables (IDA makes them consistent).
+
+        Returns
+        -------
+        SimResult
+
+        Raises
+        ------
+        ModelError
+            For unknown names, missing parameter values or a method the model cannot use.
+        SimulationError
+            When the solver fails.
+
+        Examples
+        --------
+        >>> x, k = sympy.symbols("x k")
+        >>> res = System([x], [-k * x]).simulate(1, x0={"x": 1}, params={"k": 2})
+        >>> round(float(res["x"][-1]), 5)  # exp(-2)
+        0.13534
+        """
+        from ..simulate.run import simulate
+
+        return simulate(self, t, x0=x0, inputs=inputs, params=params, method=method,
+                        rtol=rtol, atol=atol, max_step=max_step, events=events, z0=z0)
 
     def _eliminate_algebraic(self, A, B, C, D, point, z0):
         z = self.algebraic

@@ -1,0 +1,1 @@
+"""Simulation: compile a System's equations and integrate them in time, with input signals."""

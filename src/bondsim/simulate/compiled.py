@@ -1,0 +1,215 @@
+"""A System compiled to plain Python functions for the solvers.
+
+Code is generated once per model: common subexpressions eliminated (``sympy.cse``), every
+variable renamed to a safe local, scalar ``math`` calls. Parameters are run-time arguments, so
+one compiled model serves every parameter set of a sweep, and it pickles (as its source text)
+to be shipped to worker processes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import sympy
+from sympy.printing.pycode import PythonCodePrinter
+
+from ..core.errors import ModelError
+from ..core.symbols import resolve_values
+from ..core.system import System, _jacobian
+
+__all__ = ["CompiledSystem", "compile_system"]
+
+_SPARSE_FROM = 100  # states from which the Jacobian is handed over sparse
+
+
+class _Printer(PythonCodePrinter):
+    def _print_Function(self, expr):  # pragma: no cover - names the unsupported function
+        raise ModelError(f"cannot generate code for the function {expr.func.__name__}")
+
+
+def _generate(name: str, args: Sequence[str], exprs: Sequence[sympy.Expr],
+              rename: dict) -> str:
+    """Source of ``def name(*args): return [exprs...]`` with CSE."""
+    printer = _Printer({"fully_qualified_modules": True, "standard": "python3"})
+    exprs = [sympy.sympify(e).xreplace(rename) for e in exprs]
+    replacements, reduced = sympy.cse(exprs, symbols=sympy.numbered_symbols("_c"),
+                                      optimizations=None)
+    lines = [f"def {name}({', '.join(args)}):"]
+    lines += [f"    {s} = {printer.doprint(e)}" for s, e in replacements]
+    body = ", ".join(printer.doprint(e) for e in reduced)
+    lines.append(f"    return [{body}]")
+    return "\n".join(lines)
+
+
+class CompiledSystem:
+    """Numeric functions of a System: ``rhs``, ``jac``, ``outputs`` and DAE ``residuals``.
+
+    Parameters
+    ----------
+    system : System
+
+    Attributes
+    ----------
+    n_states, n_algebraic, n_inputs : int
+    jac_pattern : (rows, cols)
+        Positions of the structurally nonzero Jacobian entries of ``[f; r]`` with respect to
+        ``[x; z]``.
+
+    Examples
+    --------
+    >>> x, k = sympy.symbols("x k")
+    >>> compiled = CompiledSystem(System([x], [-k * x]))
+    >>> p = compiled.parameters({"k": 2.0})
+    >>> compiled.rhs(0.0, np.array([3.0]), np.zeros(0), p)
+    array([-6.])
+    """
+
+    def __init__(self, system: System):
+        self.system = system
+        self.states = list(system.states)
+        self.algebraic = list(system.algebraic)
+        self.inputs = list(system.inputs)
+        self.outputs_ = list(system.outputs)
+        self.params = list(system.params)
+        self.n_states, self.n_algebraic = len(self.states), len(self.algebraic)
+        self.n_inputs = len(self.inputs)
+        unknowns = self.states + self.algebraic
+        rename = {system.time: sympy.Symbol("_t")}
+        rename |= {s: sympy.Symbol(f"_x{i}") for i, s in enumerate(unknowns)}
+        rename |= {s: sympy.Symbol(f"_u{i}") for i, s in enumerate(self.inputs)}
+        rename |= {s: sympy.Symbol(f"_p{i}") for i, s in enumerate(self.params)}
+
+        def unpack(prefix, count, vector):
+            names = [f"_{prefix}{i}" for i in range(count)]
+            return f"    {', '.join(names)}, = {vector}\n" if names else ""
+
+        header = (unpack("x", len(unknowns), "x") + unpack("u", self.n_inputs, "u")
+                  + unpack("p", len(self.params), "p"))
+
+        self._rename, self._header = rename, header
+        function = self._function_source
+
+        equations = sympy.Matrix.vstack(system.f, system.residuals)
+        jac = _jacobian(equations, unknowns)
+        entries = sorted(jac.todok().items(), key=lambda kv: (kv[0][1], kv[0][0]))  # by column
+        self.jac_pattern = (np.array([i for (i, _), _ in entries], dtype=int),
+                            np.array([j for (_, j), _ in entries], dtype=int))
+        self.source = "\n\n".join([
+            function("_rhs", list(system.f)),
+            function("_residuals", list(system.residuals)),
+            function("_jac", [v for _, v in entries]),
+            function("_outputs", list(system.g)),
+        ])
+        self._load()
+
+    def _function_source(self, name: str, exprs: Sequence[sympy.Expr]) -> str:
+        source = _generate(name, ["_t", "x", "u", "p"], exprs, self._rename)
+        first, rest = source.split("\n", 1)
+        return f"{first}\n{self._header}{rest}"
+
+    def _load(self) -> None:
+        namespace: dict[str, Any] = {"math": math}
+        exec(compile(self.source, "<bondsim generated>", "exec"), namespace)  # noqa: S102
+        self._rhs, self._residuals = namespace["_rhs"], namespace["_residuals"]
+        self._jac, self._outputs = namespace["_jac"], namespace["_outputs"]
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for key in ("_rhs", "_residuals", "_jac", "_outputs"):
+            del state[key]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._load()
+
+    @property
+    def sparse(self) -> bool:
+        """Whether the Jacobian is best handed over as a sparse matrix."""
+        return self.n_states + self.n_algebraic >= _SPARSE_FROM
+
+    def parameters(self, values: Mapping[Any, Any] | None = None) -> list[float]:
+        """The parameter vector: defaults, overridden by `values` (names or symbols).
+
+        A default may be an expression of other parameters.
+
+        Raises
+        ------
+        ModelError
+            Naming each parameter left without a number, or an unknown name.
+        """
+        chosen = {s: v for s, v in self.system.params.items() if v is not None}
+        chosen |= resolve_values(values, self.params, "parameter")
+        missing = [s.name for s in self.params if s not in chosen]
+        if missing:
+            raise ModelError(f"no value for parameter(s) {', '.join(missing)}; pass params=")
+        exact = {s: sympy.sympify(v) for s, v in chosen.items()}
+        vector = []
+        for symbol in self.params:
+            try:
+                vector.append(float(exact[symbol].xreplace(exact)))
+            except TypeError:
+                raise ModelError(
+                    f"parameter {symbol.name} = {chosen[symbol]} is not a number"
+                ) from None
+        return vector
+
+    def function(self, exprs: Sequence[Any], name: str = "_custom"):
+        """Compile more expressions of this model's symbols into ``fn(t, x, u, p) -> list``.
+
+        Examples
+        --------
+        >>> x = sympy.Symbol("x")
+        >>> CompiledSystem(System([x], [-x])).function([x**2])(0.0, [3.0], [], [])
+        [9.0]
+        """
+        source = self._function_source(name, [sympy.sympify(e) for e in exprs])
+        namespace: dict[str, Any] = {"math": math}
+        exec(compile(source, "<bondsim generated>", "exec"), namespace)  # noqa: S102
+        return namespace[name]
+
+    def rhs(self, t: float, x: np.ndarray, u: Sequence[float], p: Sequence[float]) -> np.ndarray:
+        """dx/dt (x holds the states, then the algebraic variables of a DAE)."""
+        return np.array(self._rhs(t, x.tolist(), list(u), p), dtype=float)
+
+    def residuals(self, t: float, x: np.ndarray, u, p) -> np.ndarray:
+        return np.array(self._residuals(t, x.tolist(), list(u), p), dtype=float)
+
+    def jac_values(self, t: float, x: np.ndarray, u, p) -> np.ndarray:
+        """The Jacobian's nonzero entries, in the order of `jac_pattern` (column-major)."""
+        return np.array(self._jac(t, x.tolist(), list(u), p), dtype=float)
+
+    def jac(self, t: float, x: np.ndarray, u, p, sparse: bool | None = None):
+        """The Jacobian of ``[f; r]`` in ``[x; z]``, dense or scipy-sparse (CSC)."""
+        n = self.n_states + self.n_algebraic
+        values = self.jac_values(t, x, u, p)
+        rows, cols = self.jac_pattern
+        if self.sparse if sparse is None else sparse:
+            from scipy.sparse import csc_matrix
+
+            return csc_matrix((values, (rows, cols)), shape=(n, n))
+        dense = np.zeros((n, n))
+        dense[rows, cols] = values
+        return dense
+
+    def outputs(self, t: float, x: np.ndarray, u, p) -> np.ndarray:
+        return np.array(self._outputs(t, x.tolist(), list(u), p), dtype=float)
+
+
+def compile_system(system: System) -> CompiledSystem:
+    """Compile `system` (cached on the System object, since its equations never change).
+
+    Examples
+    --------
+    >>> x = sympy.Symbol("x")
+    >>> compile_system(System([x], [-x])).n_states
+    1
+    """
+    compiled = getattr(system, "_compiled", None)
+    if compiled is None:
+        compiled = CompiledSystem(system)
+        system._compiled = compiled
+    return compiled

@@ -1,0 +1,112 @@
+"""Events: zero crossings of a condition, optionally stopping the run or resetting states."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import sympy
+
+from ..core.errors import ModelError
+from ..core.expressions import parse_expression
+from ..core.system import System
+
+__all__ = ["Event"]
+
+
+@dataclass(frozen=True)
+class Event:
+    """A zero crossing of `condition` during a simulation.
+
+    Parameters
+    ----------
+    condition : str, sympy.Expr or callable
+        An expression of states, inputs, parameters and ``t`` (text is parsed safely), or a
+        callable ``condition(t, x)`` of time and the state vector.
+    direction : {0, 1, -1}
+        Detect only rising (+1) or falling (-1) crossings, or both (0).
+    terminal : bool
+        Stop the simulation at the event.
+    reset : mapping or callable, optional
+        New state values at the event: state name -> expression of the values just before
+        (e.g. ``{"p_m": "-0.8*p_m"}``), or a callable ``reset(t, x) -> new x``.
+    name : str, optional
+        For the result's event list.
+
+    Examples
+    --------
+    >>> bounce = Event("q_h", direction=-1, reset={"p_m": "-0.9*p_m"}, name="impact")
+    >>> bounce.direction
+    -1
+    """
+
+    condition: str | sympy.Expr | Callable
+    direction: int = 0
+    terminal: bool = False
+    reset: Mapping[str, Any] | Callable | None = None
+    name: str | None = None
+
+    def __post_init__(self):
+        if self.direction not in (-1, 0, 1):
+            raise ModelError(f"event direction must be -1, 0 or 1, got {self.direction!r}")
+
+    @property
+    def label(self) -> str:
+        return self.name or str(self.condition)
+
+
+def _expression(system: System, value: Any, what: str) -> sympy.Expr:
+    """An expression of the system's symbols from text, a sympy expression or a number."""
+    names = {s.name: s for s in [*system.states, *system.inputs, *system.params, system.time]}
+    if isinstance(value, str):
+        return parse_expression(value, names)
+    expr = sympy.sympify(value)
+    unknown = sorted(s.name for s in expr.free_symbols if s.name not in names)
+    if unknown:
+        raise ModelError(f"{what} uses {', '.join(unknown)}, which the model does not have")
+    return expr
+
+
+def compile_events(events, system: System, compiled) -> list[tuple[Event, Callable, Callable]]:
+    """(event, condition(t, x, u, p), reset(t, x, u, p) or None) for each event."""
+    out = []
+    for event in events or ():
+        if not isinstance(event, Event):
+            raise ModelError(f"events must be bondsim Event objects, got {event!r}")
+        if callable(event.condition) and not isinstance(event.condition, sympy.Basic):
+            user = event.condition
+
+            def condition(t, x, u, p, user=user):
+                return float(user(t, x))
+        else:
+            expr = _expression(system, event.condition, f"event {event.label!r}")
+            fn = compiled.function([expr])
+
+            def condition(t, x, u, p, fn=fn):
+                return fn(t, x.tolist(), u, p)[0]
+
+        reset = None
+        if callable(event.reset):
+            user_reset = event.reset
+
+            def reset(t, x, u, p, user_reset=user_reset):
+                return user_reset(t, x)
+        elif event.reset is not None:
+            index = {s.name: i for i, s in enumerate(system.states)}
+            targets, exprs = [], []
+            for name, value in event.reset.items():
+                key = name.name if isinstance(name, sympy.Symbol) else name
+                if key not in index:
+                    raise ModelError(f"event {event.label!r} resets unknown state {key!r}")
+                targets.append(index[key])
+                exprs.append(_expression(system, value, f"reset of {key}"))
+            fn = compiled.function(exprs)
+
+            def reset(t, x, u, p, fn=fn, targets=targets):
+                new = x.copy()
+                new[targets] = fn(t, x.tolist(), u, p)
+                return new
+
+        out.append((event, condition, reset))
+    return out

@@ -1,0 +1,189 @@
+"""`SimResult`: a simulated trajectory with named access, statistics and the energy audit."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import sympy
+
+from ..core.errors import ModelError, SimulationError
+
+__all__ = ["SimResult", "EnergyBalance"]
+
+
+@dataclass(frozen=True)
+class EnergyBalance:
+    """Stored energy against the integral of supplied minus dissipated power.
+
+    Attributes
+    ----------
+    t : ndarray
+    stored : ndarray
+        Total stored energy H(t).
+    supplied, dissipated : ndarray
+        Integrals from the start of the source power and of the dissipated power.
+    residual : ndarray
+        ``H(t) - H(t0) - (supplied - dissipated)``; zero up to solver and quadrature error.
+    max_residual : float
+        Largest absolute residual.
+    relative_residual : float
+        `max_residual` over the largest energy flow, for a scale-free check.
+    """
+
+    t: np.ndarray
+    stored: np.ndarray
+    supplied: np.ndarray
+    dissipated: np.ndarray
+    residual: np.ndarray
+    max_residual: float
+    relative_residual: float
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """The result of `System.simulate`.
+
+    Attributes
+    ----------
+    t : ndarray
+        Output times.
+    x, u, y, z : ndarray
+        States, inputs, outputs and algebraic variables, one row per variable.
+    status : int
+        0: reached the end; 1: stopped by a terminal event.
+    message : str
+    stats : dict
+        ``nfev``, ``njev``, ``nlu``, ``steps`` (accepted), ``rejected`` (None where the solver
+        does not say), ``events`` and ``wall_time`` in seconds.
+    events : list of (str, float, ndarray)
+        Event name, time and the state just before it.
+
+    Examples
+    --------
+    >>> import bondsim as bs
+    >>> bg = bs.BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> C:C1")
+    >>> res = bg.state_equations().simulate(5, inputs={"E": 1}, params={"R1": 1, "C1": 1})
+    >>> round(float(res["q_C1"][-1]), 4)  # 1 - exp(-5)
+    0.9933
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    system: Any = field(repr=False)
+    params: list = field(repr=False)
+    status: int = 0
+    message: str = ""
+    stats: dict = field(default_factory=dict)
+    events: list = field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return self.status >= 0
+
+    def _rows(self) -> dict[str, np.ndarray]:
+        rows = {}
+        for symbols, values in ((self.system.states, self.x), (self.system.inputs, self.u),
+                                (self.system.outputs, self.y), (self.system.algebraic, self.z)):
+            rows.update({s.name: values[i] for i, s in enumerate(symbols)})
+        return rows
+
+    @property
+    def states(self) -> dict[str, np.ndarray]:
+        return {s.name: self.x[i] for i, s in enumerate(self.system.states)}
+
+    @property
+    def inputs(self) -> dict[str, np.ndarray]:
+        return {s.name: self.u[i] for i, s in enumerate(self.system.inputs)}
+
+    @property
+    def outputs(self) -> dict[str, np.ndarray]:
+        return {s.name: self.y[i] for i, s in enumerate(self.system.outputs)}
+
+    def __getitem__(self, name: Any) -> np.ndarray:
+        """A state, input, output, algebraic variable or dependent state by name or symbol."""
+        key = getattr(name, "name", name)
+        rows = self._rows()
+        if key in rows:
+            return rows[key]
+        for symbol, expr in self.system.dependent.items():
+            if symbol.name == key:
+                return self.evaluate(expr)
+        raise KeyError(f"no signal {key!r}; the result has {', '.join(rows)}")
+
+    def evaluate(self, expr: Any) -> np.ndarray:
+        """Any expression of the model's variables along the trajectory."""
+        from .compiled import compile_system
+        from .events import _expression
+
+        compiled = compile_system(self.system)
+        fn = compiled.function([_expression(self.system, expr, "expression")])
+        xz = np.vstack([self.x, self.z]) if self.z.size else self.x
+        return np.array([fn(t, xz[:, k].tolist(), self.u[:, k].tolist(), self.params)[0]
+                         for k, t in enumerate(self.t)])
+
+    def to_dataframe(self):
+        """A pandas DataFrame indexed by time, one column per signal (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ModelError("to_dataframe needs pandas: pip install pandas") from None
+        return pd.DataFrame(self._rows(), index=pd.Index(self.t, name="t"))
+
+    def plot(self, *names: str, ax=None):
+        """Plot the named signals (default: outputs, else states) against time.
+
+        Returns the matplotlib Axes (needs the ``[plot]`` extra).
+        """
+        try:
+            import matplotlib.pyplot as plt
+        except ImportError:
+            raise ModelError("plot needs matplotlib: pip install 'bondsim[plot]'") from None
+        if not names:
+            names = tuple(self.outputs or self.states)
+        if ax is None:
+            _, ax = plt.subplots()
+        for name in names:
+            ax.plot(self.t, self[name], label=name)
+        ax.set_xlabel("t")
+        ax.legend()
+        ax.grid(True)
+        return ax
+
+    def energy_balance(self) -> EnergyBalance:
+        """Audit the energy of a bond-graph model along the trajectory.
+
+        Raises
+        ------
+        SimulationError
+            When the model carries no energy terms (not a bond graph) or a nonlinear storage
+            law could not be integrated symbolically.
+        """
+        energy = self.system.energy
+        if not energy:
+            raise SimulationError("this model carries no energy terms (only bond graphs do)")
+        stored = self._sum(energy.get("stored", {}), "stored energy")
+        supplied_power = self._sum(energy.get("supplied", {}), "source power")
+        dissipated_power = self._sum(energy.get("dissipated", {}), "dissipation")
+        from scipy.integrate import cumulative_simpson
+
+        supplied = cumulative_simpson(supplied_power, x=self.t, initial=0.0)
+        dissipated = cumulative_simpson(dissipated_power, x=self.t, initial=0.0)
+        residual = stored - stored[0] - (supplied - dissipated)
+        scale = max(np.max(np.abs(stored - stored[0])), np.max(np.abs(supplied)),
+                    np.max(np.abs(dissipated)), np.finfo(float).tiny)
+        worst = float(np.max(np.abs(residual)))
+        return EnergyBalance(self.t, stored, supplied, dissipated, residual, worst,
+                             worst / scale)
+
+    def _sum(self, terms: dict, what: str) -> np.ndarray:
+        total = np.zeros_like(self.t)
+        for name, expr in terms.items():
+            if sympy.sympify(expr).has(sympy.nan):
+                raise SimulationError(f"the {what} of {name} is not available symbolically")
+            total = total + self.evaluate(expr)
+        return total
