@@ -40,6 +40,9 @@ from .bondgraph import (
 from .core.errors import BondsimError, CausalityError, ModelError, ParseError, SimulationError
 from .core.symbols import t
 from .core.system import LinearSystem, System
+from .simulate.events import Event
+from .simulate.result import SimResult
+from .simulate.sweep import SweepTable, sweep
 
 __version__ = "0.1.0"
 
@@ -47,4 +50,5 @@ __all__ = [
     "BondGraph", "Bond", "CausalityReport", "Se", "Sf", "MSe", "MSf", "R", "C", "I", "TF",
     "GY", "MTF", "MGY", "Zero", "One", "De", "Df", "Dq", "Dp", "System", "LinearSystem",
     "BondsimError", "ModelError", "CausalityError", "ParseError", "SimulationError", "t",
+    "Event", "SimResult", "sweep", "SweepTable",
 ]

@@ -62,7 +62,9 @@ def _real_diff(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr:
         return expr.diff(x)
     real = {s: sympy.Dummy(s.name, real=True) for s in expr.free_symbols}
     back = {r: s for s, r in real.items()}
-    return expr.xreplace(real).diff(real[x]).xreplace(back)
+    derivative = expr.xreplace(real).diff(real[x]).xreplace(back)
+    # sign() is piecewise constant: its derivative is zero wherever it is defined
+    return derivative.replace(sympy.DiracDelta, lambda *args: sympy.Integer(0))
 
 
 def _matrix(rows: int, cols: int, entries: dict) -> sympy.MatrixBase:

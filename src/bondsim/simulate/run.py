@@ -44,11 +44,17 @@ def _input_function(system: System, inputs: Any):
         given = resolve_values(inputs, system.inputs, "input")
     else:
         given = resolve_values(list(inputs), system.inputs, "input")
-    signals = [as_signal(given.get(u, 0.0)) for u in system.inputs]
+    values = [given.get(u, 0.0) for u in system.inputs]
+    signals = [as_signal(v) for v in values]
     breakpoints = sorted({b for s in signals for b in s.breakpoints})
+    if all(isinstance(v, (int, float)) for v in values):
+        constant = [float(v) for v in values]
 
-    def u(t: float) -> list[float]:
-        return [float(s(t)) for s in signals]
+        def u(t: float) -> list[float]:
+            return constant
+    else:
+        def u(t: float) -> list[float]:
+            return [float(s(t)) for s in signals]
 
     return u, breakpoints
 
@@ -95,8 +101,8 @@ def simulate(
     # event that resets states.
     edges = [b for b in breakpoints if times[0] < b < times[-1]] + [times[-1]]
     t_now, y_now = times[0], np.concatenate([x, z])
-    out_t: list = [t_now]
-    out_y: list = [y_now.copy()]
+    out_t: list = []
+    out_y: list = []
     log: list = []
     status, message = 0, "reached the end"
     for edge in edges:
@@ -106,8 +112,9 @@ def simulate(
                 compiled, method, t_now, edge, y_now, segment, u, p, rtol, atol, max_step,
                 compiled_events, stats,
             )
-            out_t.extend(seg_t)
-            out_y.extend(seg_y)
+            first = 0 if not out_t else 1  # each segment repeats its starting point
+            out_t.extend(seg_t[first:])
+            out_y.extend(seg_y[first:])
             log.extend((compiled_events[i][0].label, te, ye[: compiled.n_states])
                        for i, te, ye in passing)
             y_now = np.array(y_end, dtype=float)
@@ -192,6 +199,7 @@ def _run_scipy(compiled, method, t0, t1, y0, segment, u, p, rtol, atol, max_step
                 passing.append((i, float(te), ye))
     inside = segment[segment < t_end] if event is not None else segment[segment <= t_end]
     values = sol.sol(inside).T if inside.size else np.zeros((0, y0.size))
+    inside, values = np.append(t0, inside), np.vstack([y0, values])
     if event is not None:
         inside, values = np.append(inside, t_end), np.vstack([values, y_end])
     return inside, values, float(t_end), y_end, event, passing
@@ -247,7 +255,7 @@ def _run_sundials(compiled, method, t0, t1, y0, segment, u, p, rtol, atol, max_s
         sol = solver.solve(times, y0, yp0)
     if not sol.success:
         raise SimulationError(f"{method} failed: {sol.message}")
-    seg_t, seg_y = np.asarray(sol.t)[1:], np.asarray(sol.y)[1:]
+    seg_t, seg_y = np.asarray(sol.t), np.asarray(sol.y)  # y[0]: consistent initial values
     event, passing = None, []
     if sol.t_events is not None:
         for te, ie, ye in zip(sol.t_events, sol.i_events, sol.y_events):
@@ -258,6 +266,7 @@ def _run_sundials(compiled, method, t0, t1, y0, segment, u, p, rtol, atol, max_s
                     passing.append((int(i), float(te), np.asarray(ye)))
     t_end, y_end = float(seg_t[-1]), seg_y[-1]
     keep = np.isin(seg_t, segment) if event is None else seg_t < t_end
+    keep[0] = True
     seg_t, seg_y = seg_t[keep], seg_y[keep]
     if event is not None:
         seg_t, seg_y = np.append(seg_t, t_end), np.vstack([seg_y, y_end])

@@ -1,0 +1,1210 @@
+"""Input signals for simulation: steps, pulses, ramps, sines, tables, noise, and sums of them.
+
+A signal is a frozen, callable object: ``u(t)`` takes a time (a float, giving a float) or an
+array of times (giving an array). Signals add, subtract, negate and multiply (by numbers and by
+each other) into new signals, and know their :attr:`Signal.breakpoints`, the times where their
+value or slope jumps, so that a solver can stop and restart there instead of smearing a step
+over a few steps of its own.
+
+The ``repr`` of a signal is its text form, e.g. ``0.5*sine(2, omega=3) + step(1, t0=1)``, which
+:func:`parse_signal` reads back, safely, from model files written by other people.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import math
+import numbers
+import operator
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import reduce
+from typing import Any, overload
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from bondsim.core.errors import ModelError, ParseError
+
+__all__ = [
+    "Signal",
+    "constant",
+    "step",
+    "impulse",
+    "ramp",
+    "sine",
+    "damped_sine",
+    "table",
+    "white_noise",
+    "parse_signal",
+    "as_signal",
+]
+
+Times = NDArray[np.float64]
+
+MAX_LENGTH = 1_000_000  # long enough for a table of some ten thousand points
+MAX_DEPTH = 100
+_EXTRAPOLATIONS = ("hold", "linear", "zero")
+
+
+class Signal:
+    """A time signal ``u(t)``: the base of every signal; build signals with the factories.
+
+    Signals are immutable and compare by value. ``+``, ``-``, unary ``-`` and ``*`` (by a
+    number, on either side, or by another signal) and ``/`` (by a number) give new signals.
+
+    Examples
+    --------
+    >>> u = 0.5*sine(2, omega=3) + step(1, t0=1)
+    >>> u
+    0.5*sine(2, omega=3) + step(1, t0=1)
+    >>> u(1.0) == 0.5*2*math.sin(3.0) + 1
+    True
+    >>> u(np.array([0.0, 2.0])).shape
+    (2,)
+    >>> (step(2, t0=1) - ramp(1, t0=3)).breakpoints
+    (1.0, 3.0)
+    >>> parse_signal(repr(u)) == u
+    True
+    """
+
+    __slots__ = ()
+    # numpy scalars and arrays defer to our operators instead of making object arrays.
+    __array_ufunc__ = None
+
+    @overload
+    def __call__(self, t: float) -> float: ...
+
+    @overload
+    def __call__(self, t: NDArray[Any]) -> Times: ...
+
+    def __call__(self, t: float | ArrayLike) -> float | Times:
+        """Value at time `t` (a float), or at each time of an array (an array of that shape)."""
+        if isinstance(t, float | int) and not isinstance(t, bool):
+            # The solver asks for one time at a time: plain floats skip numpy's overhead.
+            return self._at(float(t))
+        times = np.asarray(t, dtype=float)
+        values = self._evaluate(times)
+        if times.ndim == 0:
+            return float(values)
+        return np.array(np.broadcast_to(values, times.shape), dtype=float)
+
+    def _evaluate(self, t: Times) -> Times:
+        raise NotImplementedError
+
+    def _at(self, t: float) -> float:
+        return float(self._evaluate(np.asarray(t)))
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Sorted times where the value or the slope jumps (possibly by zero)."""
+        return ()
+
+    def __repr__(self) -> str:
+        return _text(self)
+
+    def __add__(self, other: Signal | float) -> Signal:
+        other_signal = _operand(other)
+        if other_signal is None:
+            return NotImplemented
+        return _Sum(_terms(self) + _terms(other_signal))
+
+    def __radd__(self, other: float) -> Signal:
+        other_signal = _operand(other)
+        if other_signal is None:
+            return NotImplemented
+        return _Sum(_terms(other_signal) + _terms(self))
+
+    def __sub__(self, other: Signal | float) -> Signal:
+        other_signal = _operand(other)
+        if other_signal is None:
+            return NotImplemented
+        return self + (-other_signal)
+
+    def __rsub__(self, other: float) -> Signal:
+        other_signal = _operand(other)
+        if other_signal is None:
+            return NotImplemented
+        return other_signal + (-self)
+
+    def __neg__(self) -> Signal:
+        return _scale(-1.0, self)
+
+    def __pos__(self) -> Signal:
+        return self
+
+    def __mul__(self, other: Signal | float) -> Signal:
+        if isinstance(other, Signal):
+            return _Product(_factors(self) + _factors(other))
+        if _is_number(other):
+            return _scale(_real(other, "a signal's factor"), self)
+        return NotImplemented
+
+    def __rmul__(self, other: float) -> Signal:
+        if _is_number(other):
+            return _scale(_real(other, "a signal's factor"), self)
+        return NotImplemented
+
+    def __truediv__(self, other: float) -> Signal:
+        if _is_number(other):
+            return _scale(1.0 / _real(other, "a signal's divisor"), self)
+        return NotImplemented
+
+
+# --- the leaves --------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _Constant(Signal):
+    value: float
+
+    def _evaluate(self, t: Times) -> Times:
+        return np.full(t.shape, self.value)
+
+    def _at(self, t: float) -> float:
+        return self.value
+
+    def _text(self) -> str:
+        return _call_text("constant", ("value", self.value, None))
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _Step(Signal):
+    amplitude: float
+    t0: float
+
+    def _evaluate(self, t: Times) -> Times:
+        return np.where(t >= self.t0, self.amplitude, 0.0)
+
+    def _at(self, t: float) -> float:
+        return self.amplitude if t >= self.t0 else 0.0
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return (self.t0,)
+
+    def _text(self) -> str:
+        return _call_text("step", ("amplitude", self.amplitude, None), ("t0", self.t0, 0.0))
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _Impulse(Signal):
+    area: float
+    t0: float
+    width: float
+
+    def _evaluate(self, t: Times) -> Times:
+        on = (t >= self.t0) & (t < self.t0 + self.width)
+        return np.where(on, self.area / self.width, 0.0)
+
+    def _at(self, t: float) -> float:
+        return self.area / self.width if self.t0 <= t < self.t0 + self.width else 0.0
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return (self.t0, self.t0 + self.width)
+
+    def _text(self) -> str:
+        return _call_text(
+            "impulse", ("area", self.area, None), ("t0", self.t0, 0.0), ("width", self.width, 1e-3)
+        )
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _Ramp(Signal):
+    slope: float
+    t0: float
+
+    def _evaluate(self, t: Times) -> Times:
+        return np.where(t >= self.t0, self.slope * (t - self.t0), 0.0)
+
+    def _at(self, t: float) -> float:
+        return self.slope * (t - self.t0) if t >= self.t0 else 0.0
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return (self.t0,)
+
+    def _text(self) -> str:
+        return _call_text("ramp", ("slope", self.slope, None), ("t0", self.t0, 0.0))
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _Sine(Signal):
+    amplitude: float
+    omega: float
+    phase: float
+    t0: float
+
+    def _evaluate(self, t: Times) -> Times:
+        wave = self.amplitude * np.sin(self.omega * (t - self.t0) + self.phase)
+        return np.where(t >= self.t0, wave, 0.0)
+
+    def _at(self, t: float) -> float:
+        if t < self.t0:
+            return 0.0
+        return self.amplitude * math.sin(self.omega * (t - self.t0) + self.phase)
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return (self.t0,)
+
+    def _text(self) -> str:
+        return _call_text(
+            "sine",
+            ("amplitude", self.amplitude, None),
+            ("omega", self.omega, 1.0),
+            ("phase", self.phase, 0.0),
+            ("t0", self.t0, 0.0),
+        )
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _DampedSine(Signal):
+    amplitude: float
+    omega: float
+    m: float
+    phase: float
+
+    def _evaluate(self, t: Times) -> Times:
+        return self.amplitude * np.exp(self.m * t) * np.sin(self.omega * t + self.phase)
+
+    def _at(self, t: float) -> float:
+        try:
+            envelope = math.exp(self.m * t)
+        except OverflowError:
+            envelope = math.inf
+        return self.amplitude * envelope * math.sin(self.omega * t + self.phase)
+
+    def _text(self) -> str:
+        return _call_text(
+            "damped_sine",
+            ("amplitude", self.amplitude, None),
+            ("omega", self.omega, 1.0),
+            ("m", self.m, 0.0),
+            ("phase", self.phase, 0.0),
+        )
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _Table(Signal):
+    times: tuple[float, ...]
+    values: tuple[float, ...]
+    extrapolate: str
+    # numpy copies for fast evaluation; derived from the tuples, so not part of equality.
+    _t: Times = field(init=False, compare=False)
+    _v: Times = field(init=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for name, data in (("_t", self.times), ("_v", self.values)):
+            array = np.array(data, dtype=float)
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
+
+    def _evaluate(self, t: Times) -> Times:
+        times, values = self._t, self._v
+        if self.extrapolate == "zero":
+            return np.interp(t, times, values, left=0.0, right=0.0)
+        y = np.interp(t, times, values)
+        if self.extrapolate == "linear":
+            first = (values[1] - values[0]) / (times[1] - times[0])
+            last = (values[-1] - values[-2]) / (times[-1] - times[-2])
+            y = np.where(t < times[0], values[0] + first * (t - times[0]), y)
+            y = np.where(t > times[-1], values[-1] + last * (t - times[-1]), y)
+        return y
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        # Extended linearly, the end segments have no kink at the first and last times.
+        return self.times[1:-1] if self.extrapolate == "linear" else self.times
+
+    def _text(self) -> str:
+        times = ", ".join(map(_number_text, self.times))
+        values = ", ".join(map(_number_text, self.values))
+        keyword = "" if self.extrapolate == "hold" else f", extrapolate={self.extrapolate!r}"
+        return f"table([{times}], [{values}]{keyword})"
+
+
+_GOLDEN, _MIX1, _MIX2 = 0x9E3779B97F4A7C15, 0xBF58476D1CE4E5B9, 0x94D049BB133111EB
+_WORD = 2**64 - 1
+
+
+def _mix64(z: NDArray[np.uint64]) -> NDArray[np.uint64]:
+    """SplitMix64's finalizer: a bijection of 64-bit words with full avalanche.
+
+    Works on arrays only: numpy wraps array arithmetic modulo 2**64 silently but warns on
+    scalars.
+    """
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(_MIX1)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(_MIX2)
+    return z ^ (z >> np.uint64(31))
+
+
+def _mix64_int(z: int) -> int:
+    """:func:`_mix64` of one word, in Python integers."""
+    z = ((z ^ (z >> 30)) * _MIX1) & _WORD
+    z = ((z ^ (z >> 27)) * _MIX2) & _WORD
+    return z ^ (z >> 31)
+
+
+def _gauss(u1: float | Times, u2: float | Times) -> float | Times:
+    """Box-Muller, with numpy's functions for scalars too, so both paths agree to the bit."""
+    return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _WhiteNoise(Signal):
+    power: float
+    sample_time: float
+    seed: int
+    _key: int = field(init=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_key", _mix64_int((self.seed + _GOLDEN) & _WORD))
+
+    def _sample_index(self, t: Times) -> Times:
+        """k such that k*Ts <= t < (k+1)*Ts, with the products rounded as floats are."""
+        ts = self.sample_time
+        k = np.floor(t / ts)
+        k = np.where(k * ts > t, k - 1, k)
+        return np.where((k + 1) * ts <= t, k + 1, k)
+
+    def _evaluate(self, t: Times) -> Times:
+        k = np.atleast_1d(self._sample_index(t))
+        valid = np.isfinite(k) & (np.abs(k) < 2.0**62)
+        counter = np.where(valid, k, 0.0).astype(np.int64).view(np.uint64) * np.uint64(2)
+        # Counter-based: sample k depends on (seed, k) only, so any evaluation order agrees.
+        key, golden = np.uint64(self._key), np.uint64(_GOLDEN)
+        bits1 = _mix64(_mix64(counter * golden + key) ^ key)
+        bits2 = _mix64(_mix64((counter + np.uint64(1)) * golden + key) ^ key)
+        u1 = ((bits1 >> np.uint64(11)).astype(float) + 1.0) * 2.0**-53  # in (0, 1]
+        u2 = (bits2 >> np.uint64(11)).astype(float) * 2.0**-53  # in [0, 1)
+        values = np.where(valid, math.sqrt(self.power / self.sample_time) * _gauss(u1, u2), np.nan)
+        return values.reshape(t.shape)
+
+    def _at(self, t: float) -> float:
+        if not math.isfinite(t):
+            return math.nan
+        ts = self.sample_time
+        k = float(math.floor(t / ts))
+        k = k - 1 if k * ts > t else k + 1 if (k + 1) * ts <= t else k
+        if not abs(k) < 2.0**62:
+            return math.nan
+        counter, key = (int(k) * 2) & _WORD, self._key
+        bits1 = _mix64_int(_mix64_int((counter * _GOLDEN + key) & _WORD) ^ key)
+        bits2 = _mix64_int(_mix64_int(((counter + 1) * _GOLDEN + key) & _WORD) ^ key)
+        u1 = ((bits1 >> 11) + 1) * 2.0**-53
+        u2 = (bits2 >> 11) * 2.0**-53
+        return float(math.sqrt(self.power / self.sample_time) * _gauss(u1, u2))
+
+    def _text(self) -> str:
+        return _call_text(
+            "white_noise",
+            ("power", self.power, None),
+            ("sample_time", self.sample_time, 0.01),
+            ("seed", self.seed, 0),
+        )
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _Function(Signal):
+    function: Callable[[float], float]
+
+    def _evaluate(self, t: Times) -> Times:
+        # Called one time at a time: plain u(t) functions often use `if` or math.* on t.
+        flat = [self._at(float(x)) for x in t.ravel()]
+        return np.array(flat, dtype=float).reshape(t.shape)
+
+    def _at(self, t: float) -> float:
+        value = self.function(t)
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise ModelError(
+                f"input function {self._name()} returned {value!r} at t={t}, not a number"
+            ) from None
+
+    def _name(self) -> str:
+        return getattr(self.function, "__qualname__", None) or repr(self.function)
+
+    def _text(self) -> str:
+        return f"<callable {self._name()}>"
+
+
+# --- composites --------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _Sum(Signal):
+    terms: tuple[Signal, ...]
+
+    def _evaluate(self, t: Times) -> Times:
+        return reduce(operator.add, (term._evaluate(t) for term in self.terms))
+
+    def _at(self, t: float) -> float:
+        return reduce(operator.add, (term._at(t) for term in self.terms))
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return _union(self.terms)
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _Scaled(Signal):
+    factor: float
+    signal: Signal
+
+    def _evaluate(self, t: Times) -> Times:
+        return self.factor * self.signal._evaluate(t)
+
+    def _at(self, t: float) -> float:
+        return self.factor * self.signal._at(t)
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return self.signal.breakpoints
+
+
+@dataclass(frozen=True, repr=False, slots=True)
+class _Product(Signal):
+    factors: tuple[Signal, ...]
+
+    def _evaluate(self, t: Times) -> Times:
+        return reduce(operator.mul, (factor._evaluate(t) for factor in self.factors))
+
+    def _at(self, t: float) -> float:
+        return reduce(operator.mul, (factor._at(t) for factor in self.factors))
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return _union(self.factors)
+
+
+def _union(signals: Sequence[Signal]) -> tuple[float, ...]:
+    return tuple(sorted({time for signal in signals for time in signal.breakpoints}))
+
+
+def _terms(signal: Signal) -> tuple[Signal, ...]:
+    return signal.terms if isinstance(signal, _Sum) else (signal,)
+
+
+def _factors(signal: Signal) -> tuple[Signal, ...]:
+    return signal.factors if isinstance(signal, _Product) else (signal,)
+
+
+def _scale(factor: float, signal: Signal) -> Signal:
+    # Factors fold into one and a factor of 1 disappears, so that every way of writing a
+    # scaled signal, and the text it prints as, build the same object.
+    if isinstance(signal, _Scaled):
+        factor, signal = _real(factor * signal.factor, "a signal's factor"), signal.signal
+    return signal if factor == 1.0 else _Scaled(factor, signal)
+
+
+def _operand(value: object) -> Signal | None:
+    if isinstance(value, Signal):
+        return value
+    return constant(value) if _is_number(value) else None
+
+
+# --- text form ---------------------------------------------------------------------------------
+#
+# The text is what evaluating the printed expression with the operators above builds again:
+# factors in a product are parenthesized unless they are leaves, a scaled sum or product is
+# parenthesized, and a term with a negative factor prints as a subtraction.
+
+
+def _text(signal: Signal) -> str:
+    if isinstance(signal, _Sum):
+        parts = [_text(signal.terms[0])]
+        for term in signal.terms[1:]:
+            if isinstance(term, _Scaled) and term.factor < 0:
+                rest = _scale(-term.factor, term.signal)
+                parts.append(f" - ({_text(rest)})" if isinstance(rest, _Sum) else f" - {rest!r}")
+            else:
+                parts.append(f" + {_text(term)}")
+        return "".join(parts)
+    if isinstance(signal, _Scaled):
+        sign = "-" if signal.factor == -1.0 else _number_text(signal.factor) + "*"
+        return sign + _operand_text(signal.signal)
+    if isinstance(signal, _Product):
+        return "*".join(map(_operand_text, signal.factors))
+    return signal._text()
+
+
+def _operand_text(signal: Signal) -> str:
+    text = _text(signal)
+    return f"({text})" if isinstance(signal, _Sum | _Scaled | _Product) else text
+
+
+def _number_text(value: float) -> str:
+    if isinstance(value, int):
+        return str(value)
+    return str(int(value)) if value.is_integer() and abs(value) < 1e16 else repr(value)
+
+
+def _call_text(name: str, first: tuple[str, Any, Any], *rest: tuple[str, Any, Any]) -> str:
+    """``name(first, key=value, ...)``, leaving out keywords that have their default value."""
+    parts = [_number_text(first[1])]
+    parts += [f"{key}={_number_text(value)}" for key, value, default in rest if value != default]
+    return f"{name}({', '.join(parts)})"
+
+
+# --- validation --------------------------------------------------------------------------------
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def _real(value: object, what: str) -> float:
+    if not _is_number(value):
+        raise ModelError(f"{what} must be a real number, not {type(value).__name__} {value!r}")
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise ModelError(f"{what} must be finite, not {value!r}")
+    return number
+
+
+def _positive(value: object, what: str) -> float:
+    number = _real(value, what)
+    if number <= 0:
+        raise ModelError(f"{what} must be positive, not {value!r}")
+    return number
+
+
+# --- factories ---------------------------------------------------------------------------------
+
+
+def constant(value: float) -> Signal:
+    """A signal that has the same value at all times.
+
+    Parameters
+    ----------
+    value : float
+        The value, finite.
+
+    Returns
+    -------
+    Signal
+        With no breakpoints.
+
+    Raises
+    ------
+    ModelError
+        If `value` is not a finite real number.
+
+    Examples
+    --------
+    >>> u = constant(2.5)
+    >>> u, u(7.0), u.breakpoints
+    (constant(2.5), 2.5, ())
+    """
+    return _Constant(_real(value, "constant(): value"))
+
+
+def step(amplitude: float = 1.0, t0: float = 0.0) -> Signal:
+    """A step: `amplitude` for ``t >= t0``, 0 before.
+
+    Parameters
+    ----------
+    amplitude : float, default 1
+        The value after the step.
+    t0 : float, default 0
+        The time of the step; the signal already has its new value at `t0`.
+
+    Returns
+    -------
+    Signal
+        With the breakpoint `t0`.
+
+    Raises
+    ------
+    ModelError
+        If an argument is not a finite real number.
+
+    Examples
+    --------
+    >>> u = step(2, t0=1)
+    >>> u(0.999), u(1.0), u.breakpoints
+    (0.0, 2.0, (1.0,))
+    """
+    return _Step(_real(amplitude, "step(): amplitude"), _real(t0, "step(): t0"))
+
+
+def impulse(area: float = 1.0, t0: float = 0.0, width: float = 1e-3) -> Signal:
+    """A short rectangular pulse of the given area: height ``area/width`` on ``[t0, t0+width)``.
+
+    A time integration needs a finite pulse; as `width` shrinks (with ``max_step`` or the
+    breakpoints keeping the solver from stepping over it) the response approaches the impulse
+    response. Exact impulse responses of linear systems come from the analysis module
+    (``LinearSystem.impulse_response``), not from simulation.
+
+    Parameters
+    ----------
+    area : float, default 1
+        The integral of the pulse over time.
+    t0 : float, default 0
+        The time the pulse starts.
+    width : float, default 1e-3
+        The duration of the pulse, positive.
+
+    Returns
+    -------
+    Signal
+        With the breakpoints `t0` and ``t0 + width``.
+
+    Raises
+    ------
+    ModelError
+        If an argument is not a finite real number, `width` is not positive or is too small
+        to tell ``t0 + width`` from `t0`, or the height overflows.
+
+    Examples
+    --------
+    >>> u = impulse(2, t0=1, width=0.5)
+    >>> u(0.9), u(1.0), u(1.49), u(1.5), u.breakpoints
+    (0.0, 4.0, 4.0, 0.0, (1.0, 1.5))
+    """
+    area = _real(area, "impulse(): area")
+    t0 = _real(t0, "impulse(): t0")
+    width = _positive(width, "impulse(): width")
+    if t0 + width == t0:
+        raise ModelError(f"impulse(): width {width!r} is too small to resolve at t0={t0!r}")
+    _real(area / width, f"impulse(): the height area/width = {area!r}/{width!r}")
+    return _Impulse(area, t0, width)
+
+
+def ramp(slope: float = 1.0, t0: float = 0.0) -> Signal:
+    """A ramp: ``slope*(t - t0)`` for ``t >= t0``, 0 before.
+
+    Parameters
+    ----------
+    slope : float, default 1
+        The rate of rise after `t0`.
+    t0 : float, default 0
+        The time the ramp starts.
+
+    Returns
+    -------
+    Signal
+        With the breakpoint `t0` (the slope jumps there).
+
+    Raises
+    ------
+    ModelError
+        If an argument is not a finite real number.
+
+    Examples
+    --------
+    >>> u = ramp(2, t0=1)
+    >>> u(0.0), u(3.0), u.breakpoints
+    (0.0, 4.0, (1.0,))
+    """
+    return _Ramp(_real(slope, "ramp(): slope"), _real(t0, "ramp(): t0"))
+
+
+def sine(amplitude: float = 1.0, omega: float = 1.0, phase: float = 0.0, t0: float = 0.0) -> Signal:
+    """A sine switched on at `t0`: ``amplitude*sin(omega*(t - t0) + phase)`` for ``t >= t0``.
+
+    The signal is 0 before `t0`, as for :func:`step` and :func:`ramp`, so that ``sine(t0=5)``
+    starts at rest-like conditions at 5 s. With the default ``t0=0`` it is a plain sine over a
+    simulation that starts at 0; to have the sine at earlier times too, give an earlier `t0`
+    (and shift `phase` by ``omega*t0``) or use :func:`damped_sine`, which has no switch-on time.
+
+    Parameters
+    ----------
+    amplitude : float, default 1
+        Peak value.
+    omega : float, default 1
+        Angular frequency in rad/s.
+    phase : float, default 0
+        Phase in rad at `t0`.
+    t0 : float, default 0
+        The switch-on time.
+
+    Returns
+    -------
+    Signal
+        With the breakpoint `t0`.
+
+    Raises
+    ------
+    ModelError
+        If an argument is not a finite real number.
+
+    Examples
+    --------
+    >>> u = sine(2, omega=np.pi, t0=1)
+    >>> u(0.5), round(u(1.5), 12), u.breakpoints
+    (0.0, 2.0, (1.0,))
+    """
+    return _Sine(
+        _real(amplitude, "sine(): amplitude"),
+        _real(omega, "sine(): omega"),
+        _real(phase, "sine(): phase"),
+        _real(t0, "sine(): t0"),
+    )
+
+
+def damped_sine(
+    amplitude: float = 1.0, omega: float = 1.0, m: float = 0.0, phase: float = 0.0
+) -> Signal:
+    """An exponentially damped (or growing) sine: ``amplitude*exp(m*t)*sin(omega*t + phase)``.
+
+    Defined by the formula at all times, negative ones too (there is no switch-on time). With
+    ``omega=0`` and ``phase=pi/2`` it is the exponential ``amplitude*exp(m*t)``.
+
+    Parameters
+    ----------
+    amplitude : float, default 1
+        Value of the envelope at t = 0.
+    omega : float, default 1
+        Angular frequency in rad/s.
+    m : float, default 0
+        Exponential rate in 1/s: negative damps, positive grows.
+    phase : float, default 0
+        Phase in rad at t = 0.
+
+    Returns
+    -------
+    Signal
+        With no breakpoints.
+
+    Raises
+    ------
+    ModelError
+        If an argument is not a finite real number.
+
+    Examples
+    --------
+    >>> u = damped_sine(3, omega=2, m=-0.5)
+    >>> u
+    damped_sine(3, omega=2, m=-0.5)
+    >>> bool(np.isclose(u(1.0), 3*np.exp(-0.5)*np.sin(2.0)))
+    True
+    """
+    return _DampedSine(
+        _real(amplitude, "damped_sine(): amplitude"),
+        _real(omega, "damped_sine(): omega"),
+        _real(m, "damped_sine(): m"),
+        _real(phase, "damped_sine(): phase"),
+    )
+
+
+def table(times: ArrayLike, values: ArrayLike, extrapolate: str = "hold") -> Signal:
+    """A piecewise-linear signal through the points ``(times[i], values[i])``.
+
+    Parameters
+    ----------
+    times : sequence of float
+        At least two finite times, strictly increasing.
+    values : sequence of float
+        Finite values, one per time.
+    extrapolate : {"hold", "linear", "zero"}, default "hold"
+        Outside ``[times[0], times[-1]]``: ``"hold"`` keeps the first and last values,
+        ``"linear"`` extends the first and last segments, ``"zero"`` gives 0.
+
+    Returns
+    -------
+    Signal
+        With a breakpoint at every time (for ``"linear"``: at every time but the first and the
+        last, where nothing jumps).
+
+    Raises
+    ------
+    ModelError
+        If the times are not strictly increasing, the lengths differ, there are fewer than two
+        points, a number is not finite, or `extrapolate` is not one of the choices.
+
+    Examples
+    --------
+    >>> u = table([0, 1, 3], [0, 2, 0])
+    >>> u(np.array([-1.0, 0.5, 2.0, 9.0]))
+    array([0., 1., 1., 0.])
+    >>> table([0, 1], [0, 2], extrapolate="linear")(3.0)
+    6.0
+    >>> table([0, 1, 1], [0, 1, 2])
+    Traceback (most recent call last):
+    ...
+    bondsim.core.errors.ModelError: table(): times must be strictly increasing;
+        times[2] = 1.0 follows 1.0
+    """
+    t = _real_array(times, "times")
+    v = _real_array(values, "values")
+    if len(t) != len(v):
+        raise ModelError(f"table(): {len(t)} times but {len(v)} values")
+    if len(t) < 2:
+        raise ModelError(f"table(): needs at least two points, got {len(t)}")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0)) + 1
+        later, earlier = float(t[i]), float(t[i - 1])
+        raise ModelError(
+            f"table(): times must be strictly increasing; "
+            f"times[{i}] = {later!r} follows {earlier!r}"
+        )
+    if extrapolate not in _EXTRAPOLATIONS:
+        choices = ", ".join(map(repr, _EXTRAPOLATIONS))
+        raise ModelError(f"table(): extrapolate must be one of {choices}, not {extrapolate!r}")
+    return _Table(tuple(map(float, t)), tuple(map(float, v)), extrapolate)
+
+
+def _real_array(data: ArrayLike, what: str) -> Times:
+    if isinstance(data, str | bytes) or not np.iterable(data):
+        raise ModelError(f"table(): {what} must be a sequence of numbers, not {data!r}")
+    try:
+        array = np.asarray(data)
+        if array.dtype == bool or not np.issubdtype(array.dtype, np.number):
+            raise TypeError
+        array = array.astype(float)
+    except (TypeError, ValueError):
+        raise ModelError(f"table(): {what} must be a sequence of numbers, not {data!r}") from None
+    if array.ndim != 1:
+        raise ModelError(f"table(): {what} must be one-dimensional, not of shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ModelError(f"table(): {what} must be finite, got {array[~np.isfinite(array)][0]}")
+    return array
+
+
+def white_noise(power: float = 1.0, sample_time: float = 0.01, seed: int = 0) -> Signal:
+    """Band-limited white noise as Simulink defines it: a zero-order hold of Gaussian samples.
+
+    On each interval ``[k*sample_time, (k+1)*sample_time)`` the signal holds an independent
+    normal sample of mean 0 and variance ``power/sample_time``, so that its power spectral
+    density is about `power` at frequencies well below ``1/sample_time``. Sample k is computed
+    from `(seed, k)` alone (a counter-based generator built from SplitMix64 and Box-Muller, in
+    plain numpy integer arithmetic, so it does not change with the numpy version): the same
+    seed gives the same signal however often and in whatever order it is evaluated.
+
+    The signal jumps at every sample time, but it reports no breakpoints (there would be too
+    many): simulate it with ``max_step <= sample_time``.
+
+    Parameters
+    ----------
+    power : float, default 1
+        The noise power (the height of the power spectral density), non-negative.
+    sample_time : float, default 0.01
+        The hold time of each sample, positive; it should be well below the fastest time
+        constant of the model.
+    seed : int, default 0
+        Selects the realization; any integer in [0, 2**64).
+
+    Returns
+    -------
+    Signal
+        With no breakpoints; NaN at non-finite times.
+
+    Raises
+    ------
+    ModelError
+        If `power` is negative or not finite, `sample_time` is not positive and finite, or
+        `seed` is not an integer in range.
+
+    Examples
+    --------
+    >>> u = white_noise(power=0.1, sample_time=0.5, seed=7)
+    >>> u
+    white_noise(0.1, sample_time=0.5, seed=7)
+    >>> u(0.1) == u(0.4) != u(0.6)
+    True
+    >>> bool(np.all(u(np.array([2.2, 0.3])) == [u(2.2), u(0.3)]))
+    True
+    """
+    power = _real(power, "white_noise(): power")
+    if power < 0:
+        raise ModelError(f"white_noise(): power must not be negative, not {power!r}")
+    sample_time = _positive(sample_time, "white_noise(): sample_time")
+    if not isinstance(seed, numbers.Integral) or isinstance(seed, bool | np.bool_):
+        raise ModelError(f"white_noise(): seed must be an integer, not {seed!r}")
+    if not 0 <= int(seed) < 2**64:
+        raise ModelError(f"white_noise(): seed must be in [0, 2**64), not {seed!r}")
+    return _WhiteNoise(power, sample_time, int(seed))
+
+
+_FACTORIES: dict[str, Callable[..., Signal]] = {
+    "constant": constant,
+    "step": step,
+    "impulse": impulse,
+    "ramp": ramp,
+    "sine": sine,
+    "damped_sine": damped_sine,
+    "table": table,
+    "white_noise": white_noise,
+}
+_ALLOWED = ", ".join(_FACTORIES)
+
+
+# --- conversion and parsing --------------------------------------------------------------------
+
+
+def as_signal(value: object) -> Signal:
+    """Turn what a user gives as an input into a :class:`Signal`.
+
+    Parameters
+    ----------
+    value : Signal, float, str or callable
+        A signal is returned as it is; a number becomes :func:`constant`; text is read by
+        :func:`parse_signal`; a function ``u(t)`` of one float returning a float is wrapped
+        (it prints as ``<callable name>``, cannot be parsed back and has no breakpoints; on an
+        array of times it is called once per time).
+
+    Returns
+    -------
+    Signal
+
+    Raises
+    ------
+    ModelError
+        For any other type, or a non-finite number.
+    ParseError
+        If text cannot be read.
+
+    Examples
+    --------
+    >>> as_signal(2), as_signal("step(1, t0=2)"), as_signal(step())
+    (constant(2), step(1, t0=2), step(1))
+    >>> def u(t):
+    ...     return 1.0 if t < 1 else -1.0
+    >>> as_signal(u)(np.array([0.0, 2.0]))
+    array([ 1., -1.])
+    >>> as_signal([1, 2])
+    Traceback (most recent call last):
+    ...
+    bondsim.core.errors.ModelError: cannot use a list as an input signal; give a number, a signal
+        such as step(1), its text, or a function u(t) (for sampled data, table(times, values))
+    """
+    if isinstance(value, Signal):
+        return value
+    if isinstance(value, str):
+        return parse_signal(value)
+    if _is_number(value):
+        return constant(value)  # type: ignore[arg-type]
+    if callable(value):
+        return _Function(value)
+    raise ModelError(
+        f"cannot use a {type(value).__name__} as an input signal; give a number, a signal such "
+        "as step(1), its text, or a function u(t) (for sampled data, table(times, values))"
+    )
+
+
+def parse_signal(text: str) -> Signal:
+    """Read the text form of a signal (its ``repr``) without executing it.
+
+    The grammar is a whitelist: numbers, unary ``-`` and ``+``, ``+ - *`` between signals and
+    numbers, parentheses, and calls of the factories ``constant, step, impulse, ramp, sine,
+    damped_sine, table, white_noise`` with numeric arguments, positional or by keyword.
+    ``table`` takes two lists of numbers and, as its ``extrapolate`` keyword only, a quoted
+    word. Nothing else is accepted: no other names, attributes, strings, lambdas or operators.
+    A bare number reads as ``constant(number)``.
+
+    Parameters
+    ----------
+    text : str
+        E.g. ``"0.5*sine(2, omega=3) + step(1, t0=1)"``. Line breaks count as spaces, so columns
+        count characters from the start of `text`.
+
+    Returns
+    -------
+    Signal
+        Equal to the signal whose ``repr`` is `text`.
+
+    Raises
+    ------
+    ParseError
+        With the column at fault, if the text is empty, too long, too deeply nested, not valid
+        syntax, or uses anything outside the whitelist, or if a factory refuses its arguments.
+    ModelError
+        If `text` is not a str.
+
+    Examples
+    --------
+    >>> parse_signal("0.5*sine(2, omega=3) + step(1, t0=1)")
+    0.5*sine(2, omega=3) + step(1, t0=1)
+    >>> parse_signal("-2")
+    constant(-2)
+    >>> parse_signal("step(1).__class__")
+    Traceback (most recent call last):
+    ...
+    bondsim.core.errors.ParseError: column 1: attribute access is not allowed: 'step(1).__class__';
+        a signal is a number or a call of constant, step, impulse, ramp, sine, damped_sine, table,
+        white_noise
+    """
+    if not isinstance(text, str):
+        raise ModelError(f"parse_signal() reads text, not {type(text).__name__}")
+    if len(text) > MAX_LENGTH:
+        raise ParseError(f"signal text is longer than {MAX_LENGTH} characters")
+    return _Parser(text).parse()
+
+
+_ARITHMETIC = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul}
+_FORBIDDEN = {
+    ast.Attribute: "attribute access is not allowed",
+    ast.Subscript: "subscripts are not allowed",
+    ast.Lambda: "lambda is not allowed",
+    ast.NamedExpr: "assignment is not allowed",
+    ast.Compare: "comparisons are not allowed",
+    ast.BoolOp: "'and' and 'or' are not allowed",
+    ast.IfExp: "conditional expressions are not allowed",
+    ast.JoinedStr: "f-strings are not allowed",
+    **dict.fromkeys((ast.List, ast.Tuple), "lists are allowed only as table(times, values)"),
+    **dict.fromkeys((ast.Set, ast.Dict), "collections are not allowed"),
+    **dict.fromkeys((ast.ListComp, ast.SetComp, ast.DictComp, ast.GeneratorExp),
+                    "comprehensions are not allowed"),
+}  # fmt: skip
+_KINDS = {"table": {"times": "list", "values": "list", "extrapolate": "word"}}
+
+Number = int | float
+
+
+class _Parser:
+    """One parse: the text and the column bookkeeping."""
+
+    def __init__(self, text: str):
+        self.lead = len(text) - len(text.lstrip())
+        self.text = text.strip().replace("\r", " ").replace("\n", " ")
+
+    def parse(self) -> Signal:
+        if not self.text:
+            raise ParseError("empty signal text", column=self.lead + 1)
+        if "#" in self.text:
+            raise self.error(self.text.index("#"), "'#' is not allowed in a signal")
+        try:
+            tree = ast.parse(self.text, mode="eval")
+        except SyntaxError as exc:
+            i = min(exc.offset - 1, len(self.text)) if exc.offset else len(self.text)
+            at = f"at '{self.text[i : i + 20]}'" if i < len(self.text) else f"in '{self.text[:40]}'"
+            raise self.error(i, f"{exc.msg} {at}") from None
+        except (MemoryError, RecursionError, ValueError):
+            raise ParseError(f"signal text is nested too deeply: '{self.text[:40]}'") from None
+        value = self.visit(tree.body, 1)
+        return value if isinstance(value, Signal) else self.build(constant, (value,), {}, tree.body)
+
+    def index(self, node: ast.AST, end: bool = False) -> int:
+        """Index in the text where `node` starts, or ends; ast counts UTF-8 bytes."""
+        offset = node.end_col_offset if end else node.col_offset
+        return len(self.text.encode()[:offset].decode(errors="ignore"))
+
+    def fragment(self, node: ast.AST) -> str:
+        """The text of `node`, shortened and quoted for a message."""
+        text = self.text[self.index(node) : self.index(node, end=True)]
+        text = text if len(text) <= 60 else text[:57] + "..."
+        return f'"{text}"' if "'" in text else f"'{text}'"
+
+    def error(self, where: int | ast.AST, message: str) -> ParseError:
+        i = where if isinstance(where, int) else self.index(where)
+        return ParseError(message, column=self.lead + i + 1)
+
+    def refuse(self, node: ast.AST, message: str) -> ParseError:
+        hint = f"a signal is a number or a call of {_ALLOWED}"
+        return self.error(node, f"{message}: {self.fragment(node)}; {hint}")
+
+    def visit(self, node: ast.AST, depth: int) -> Signal | Number:
+        if depth > MAX_DEPTH:
+            raise self.error(node, f"signal text is nested more than {MAX_DEPTH} levels deep")
+        if isinstance(node, ast.BinOp):
+            # Walk a chain a + b + c ... along its left spine, so that a long sum does not
+            # count as deep nesting.
+            chain = []
+            while isinstance(node, ast.BinOp):
+                if type(node.op) not in _ARITHMETIC:
+                    raise self.refuse(node, "only + - * are allowed between signals and numbers")
+                chain.append(node)
+                node = node.left
+            value = self.visit(node, depth + 1)
+            for binop in reversed(chain):
+                value = self.arithmetic(binop, value, self.visit(binop.right, depth + 1))
+            return value
+        if isinstance(node, ast.UnaryOp):
+            if not isinstance(node.op, ast.USub | ast.UAdd):
+                raise self.refuse(node, "only unary minus is allowed")
+            operand = self.visit(node.operand, depth + 1)
+            return -operand if isinstance(node.op, ast.USub) else operand
+        if isinstance(node, ast.Constant):
+            return self.number(node)
+        if isinstance(node, ast.Call):
+            return self.call(node, depth)
+        if isinstance(node, ast.Name):
+            if node.id in _FACTORIES:
+                raise self.error(node, f"'{node.id}' is a signal; call it, e.g. {node.id}(1)")
+            raise self.refuse(node, f"unknown name '{node.id}'")
+        raise self.refuse(node, _FORBIDDEN.get(type(node), f"{type(node).__name__} is not allowed"))
+
+    def arithmetic(self, node: ast.BinOp, left: Signal | Number, right: Signal | Number):
+        apply = _ARITHMETIC[type(node.op)]
+        if isinstance(left, Signal) or isinstance(right, Signal):
+            try:
+                return apply(left, right)
+            except ModelError as exc:
+                raise self.error(node, f"{exc} in {self.fragment(node)}") from None
+        value = apply(float(left), float(right))
+        if not math.isfinite(value):
+            raise self.error(node, f"number out of range: {self.fragment(node)}")
+        return value
+
+    def number(self, node: ast.Constant) -> Number:
+        value = node.value
+        if type(value) is int:
+            if value.bit_length() > 1024:
+                raise self.error(node, f"number out of range: {self.fragment(node)}")
+            return value
+        if type(value) is float:
+            if not math.isfinite(value):
+                raise self.error(node, f"number out of range: {self.fragment(node)}")
+            return value
+        kind = {str: "strings", bytes: "bytes", complex: "imaginary numbers", bool: "booleans"}
+        raise self.refuse(node, f"{kind.get(type(value), 'constants like this')} are not allowed")
+
+    def call(self, node: ast.Call, depth: int) -> Signal:
+        if not isinstance(node.func, ast.Name):
+            raise self.refuse(node, "only the signal factories can be called, by name")
+        name = node.func.id
+        if name not in _FACTORIES:
+            raise self.error(
+                node, f"unknown signal '{name}' in {self.fragment(node)}; allowed: {_ALLOWED}"
+            )
+        if any(isinstance(arg, ast.Starred) for arg in node.args) or any(
+            keyword.arg is None for keyword in node.keywords
+        ):
+            raise self.refuse(node, "* and ** arguments are not allowed")
+        keywords = [keyword.arg for keyword in node.keywords]
+        repeated = sorted({key for key in keywords if keywords.count(key) > 1})
+        if repeated:
+            raise self.error(node, f"{name}(): {repeated[0]} given twice: {self.fragment(node)}")
+        factory = _FACTORIES[name]
+        try:
+            bound = inspect.signature(factory).bind(
+                *node.args, **{keyword.arg: keyword.value for keyword in node.keywords}
+            )
+        except TypeError as exc:
+            raise self.error(node, f"{name}(): {exc}: {self.fragment(node)}") from None
+        for parameter, argument in bound.arguments.items():
+            kind = _KINDS.get(name, {}).get(parameter, "number")
+            bound.arguments[parameter] = self.argument(name, parameter, kind, argument, depth)
+        return self.build(factory, bound.args, bound.kwargs, node)
+
+    def argument(self, name: str, parameter: str, kind: str, node: ast.AST, depth: int) -> Any:
+        where = f"{name}(): {parameter} must be"
+        if kind == "list":
+            if not isinstance(node, ast.List | ast.Tuple):
+                raise self.error(node, f"{where} a list of numbers: {self.fragment(node)}")
+            return [self.argument(name, parameter, "number", item, depth) for item in node.elts]
+        if kind == "word":
+            if not (isinstance(node, ast.Constant) and type(node.value) is str):
+                raise self.error(node, f"{where} a quoted word: {self.fragment(node)}")
+            return node.value
+        if isinstance(node, ast.Constant) and type(node.value) is str:
+            raise self.error(node, f"{where} a number, not a string: {self.fragment(node)}")
+        value = self.visit(node, depth + 1)
+        if isinstance(value, Signal):
+            raise self.error(node, f"{where} a number, not a signal: {self.fragment(node)}")
+        return value
+
+    def build(self, factory: Callable[..., Signal], args, kwargs, node: ast.AST) -> Signal:
+        try:
+            return factory(*args, **kwargs)
+        except ModelError as exc:
+            raise self.error(node, f"{exc} in {self.fragment(node)}") from None

@@ -1,0 +1,237 @@
+"""Parameter sweeps and Monte Carlo runs, in parallel processes or on a Dask cluster."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import re
+import sys
+from collections.abc import Callable, Mapping
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..core.errors import ModelError
+from ..core.symbols import resolve_values
+from ..core.system import System
+from .compiled import compile_system
+
+__all__ = ["sweep", "SweepTable"]
+
+_METRIC = re.compile(r"(?P<kind>final|max|min|mean|peak)\((?P<name>\w+)\)")
+
+
+@dataclass(frozen=True)
+class SweepTable:
+    """One row per run: the parameter values and the chosen metrics.
+
+    Attributes
+    ----------
+    columns : dict
+        Column name -> numpy array; parameters first, then metrics, then ``error`` (the
+        message of a run that failed, or an empty string).
+
+    Examples
+    --------
+    >>> table = SweepTable({"k": np.array([1.0, 2.0]), "x_end": np.array([0.5, 0.2])})
+    >>> len(table), table["k"].tolist()
+    (2, [1.0, 2.0])
+    """
+
+    columns: dict[str, np.ndarray]
+
+    def __len__(self) -> int:
+        return len(next(iter(self.columns.values()))) if self.columns else 0
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    @property
+    def rows(self) -> list[dict[str, Any]]:
+        return [{k: v[i] for k, v in self.columns.items()} for i in range(len(self))]
+
+    def to_dataframe(self):
+        """A pandas DataFrame of the table (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ModelError("to_dataframe needs pandas: pip install pandas") from None
+        return pd.DataFrame(self.columns)
+
+
+@dataclass(frozen=True)
+class _Reduction:
+    """A named metric such as ``max(q_k)`` (a class, so that it pickles to workers)."""
+
+    kind: str
+    name: str
+
+    def __call__(self, result) -> float:
+        values = result[self.name]
+        if self.kind == "final":
+            return float(values[-1])
+        if self.kind == "peak":
+            return float(np.max(np.abs(values)))
+        return float({"max": np.max, "min": np.min, "mean": np.mean}[self.kind](values))
+
+
+def _metric(spec: Any) -> Callable:
+    if callable(spec):
+        return spec
+    match = _METRIC.fullmatch(str(spec).replace(" ", ""))
+    if not match:
+        raise ModelError(
+            f"metric {spec!r}: give a callable of the SimResult or one of final(x), max(x), "
+            "min(x), mean(x), peak(x) (largest absolute value)"
+        )
+    return _Reduction(match["kind"], match["name"])
+
+
+def _runs(system: System, space: Mapping[Any, Any], samples: int | None,
+          seed: int | None) -> tuple[list[str], list[dict]]:
+    given = resolve_values(space, list(system.params), "parameter")
+    names = [s.name for s in given]
+    random = {s: v for s, v in given.items() if hasattr(v, "rvs")}
+    if random:
+        if samples is None:
+            raise ModelError("a sweep over distributions needs samples=")
+        rng = np.random.default_rng(seed)
+        values = {}
+        for symbol, spec in given.items():
+            if symbol in random:
+                values[symbol] = np.asarray(spec.rvs(size=samples, random_state=rng), float)
+            else:
+                choices = np.atleast_1d(np.asarray(spec, float))
+                values[symbol] = rng.choice(choices, size=samples)
+        return names, [{s.name: float(values[s][i]) for s in given} for i in range(samples)]
+    grids = [np.atleast_1d(np.asarray(v, float)) for v in given.values()]
+    return names, [dict(zip(names, map(float, combo))) for combo in itertools.product(*grids)]
+
+
+# the model a worker process received once, through the pool's initializer
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(system: System, options: dict, metrics: dict) -> None:
+    _WORKER.update(system=system, options=options, metrics=metrics)
+
+
+def _run(params: dict, system: System | None = None, options: dict | None = None,
+         metrics: dict | None = None) -> dict:
+    system = system if system is not None else _WORKER["system"]
+    options = options if options is not None else _WORKER["options"]
+    metrics = metrics if metrics is not None else _WORKER["metrics"]
+    row: dict[str, Any] = {}
+    try:
+        result = system.simulate(params=params, **options)
+        for name, metric in metrics.items():
+            row[name] = float(metric(result))
+        row["error"] = ""
+    except Exception as error:  # a failed run is a row of the table, not the end of it
+        row = {name: np.nan for name in metrics} | {"error": f"{type(error).__name__}: {error}"}
+    return row
+
+
+def _progress(done: int, total: int, show: bool) -> None:
+    if show:
+        width = 30
+        filled = width * done // total
+        sys.stderr.write(f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def sweep(
+    system: System,
+    space: Mapping[Any, Any],
+    t: Any,
+    metrics: Mapping[str, Any] | None = None,
+    *,
+    samples: int | None = None,
+    seed: int | None = None,
+    client: Any = None,
+    processes: int | None = None,
+    progress: bool | None = None,
+    **options: Any,
+) -> SweepTable:
+    """Simulate `system` for every parameter combination and tabulate metrics.
+
+    Parameters
+    ----------
+    system : System
+    space : mapping
+        Parameter name -> sequence of values (a full grid over all of them), or -> a scipy
+        distribution (anything with ``rvs``) for Monte Carlo with `samples` draws; fixed
+        sequences are then sampled uniformly.
+    t : float or array
+        Simulation times, as for `System.simulate`.
+    metrics : mapping, optional
+        Column name -> callable of the `SimResult` (a module-level function, so that it
+        pickles to worker processes), or text ``final(x)``, ``max(x)``, ``min(x)``,
+        ``mean(x)``, ``peak(x)``. Default: the final value of every state.
+    samples, seed : int, optional
+        Monte Carlo draws and the random seed.
+    client : distributed.Client, optional
+        Run on this Dask cluster (the ``[dask]`` extra) instead of local processes.
+    processes : int, optional
+        Local worker processes; default the number of cores, 1 runs in this process.
+    progress : bool, optional
+        Show a progress bar on stderr; default for sweeps of more than 20 runs.
+    **options
+        Passed to `System.simulate` (``x0``, ``inputs``, ``method``, ``rtol``, ...).
+
+    Returns
+    -------
+    SweepTable
+
+    Examples
+    --------
+    >>> import sympy
+    >>> x, k = sympy.symbols("x k")
+    >>> table = sweep(System([x], [-k * x]), {"k": [1, 2]}, 1, {"x_end": "final(x)"},
+    ...               x0={"x": 1}, processes=1)
+    >>> np.round(table["x_end"], 4).tolist()  # exp(-k)
+    [0.3679, 0.1353]
+    """
+    unknown = set(options) - {"x0", "inputs", "method", "rtol", "atol", "max_step",
+                              "events", "z0"}
+    if unknown:
+        raise ModelError(f"sweep got unknown option(s) {', '.join(sorted(unknown))}")
+    names, runs = _runs(system, space, samples, seed)
+    if metrics is None:
+        metrics = {f"final({s.name})": f"final({s.name})" for s in system.states}
+    metric_fns = {name: _metric(spec) for name, spec in metrics.items()}
+    options = dict(options, t=t)
+    compile_system(system)  # once, here; the compiled code travels with the System
+    show = len(runs) > 20 if progress is None else progress
+    rows: list[dict] = []
+    if client is not None:
+        future = client.scatter(system, broadcast=True)
+        futures = client.map(_run, runs, system=future, options=options, metrics=metric_fns,
+                             pure=False)
+        from distributed import as_completed
+
+        order = {f.key: i for i, f in enumerate(futures)}
+        results: list = [None] * len(runs)
+        for k, done in enumerate(as_completed(futures), start=1):
+            results[order[done.key]] = done.result()
+            _progress(k, len(runs), show)
+        rows = results
+    elif (processes or os.cpu_count() or 1) == 1 or len(runs) == 1:
+        for k, params in enumerate(runs, start=1):
+            rows.append(_run(params, system, options, metric_fns))
+            _progress(k, len(runs), show)
+    else:
+        with ProcessPoolExecutor(max_workers=processes, initializer=_init_worker,
+                                 initargs=(system, options, metric_fns)) as pool:
+            for k, row in enumerate(pool.map(_run, runs, chunksize=max(1, len(runs) // 64)),
+                                    start=1):
+                rows.append(row)
+                _progress(k, len(runs), show)
+    columns = {name: np.array([run[name] for run in runs]) for name in names}
+    for name in [*metric_fns, "error"]:
+        columns[name] = np.array([row[name] for row in rows])
+    return SweepTable(columns)
