@@ -143,8 +143,9 @@ def _result(system, compiled: CompiledSystem, t, y, u, p, status, message, stats
     """Keep the requested output times (and event instants), compute inputs and outputs."""
     n = compiled.n_states
     inputs = np.array([u(tk) for tk in t]).reshape(t.size, compiled.n_inputs)
-    outputs = np.array([compiled.outputs(tk, y[k], inputs[k], p) for k, tk in enumerate(t)])
-    outputs = outputs.reshape(t.size, len(system.outputs))
+    outputs = np.zeros((t.size, len(system.outputs)))
+    if system.outputs:
+        outputs[:] = [compiled.outputs(tk, y[k], inputs[k], p) for k, tk in enumerate(t)]
     return SimResult(t=t, x=y[:, :n].T.copy(), u=inputs.T.copy(), y=outputs.T.copy(),
                      z=y[:, n:].T.copy(), system=system, params=p, status=status,
                      message=message, stats=stats, events=log)
