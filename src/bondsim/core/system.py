@@ -57,14 +57,18 @@ def _jacobian(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> sympy.MatrixB
     return _matrix(len(exprs), len(wrt), {k: v for k, v in total.items() if v != 0})
 
 
+_PIECEWISE_CONSTANT = (sympy.sign, sympy.Heaviside, sympy.floor, sympy.ceiling)
+
+
 def _real_diff(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr:
-    if not expr.has(sympy.Abs, sympy.sign, sympy.re, sympy.im):
+    if not expr.has(sympy.Abs, *_PIECEWISE_CONSTANT, sympy.re, sympy.im):
         return expr.diff(x)
+    # sign, Heaviside, floor, ceiling are locally constant: their derivative is zero wherever
+    # it is defined, so they are held fixed while differentiating
+    held = {a: sympy.Dummy() for a in expr.atoms(*_PIECEWISE_CONSTANT)}
     real = {s: sympy.Dummy(s.name, real=True) for s in expr.free_symbols}
-    back = {r: s for s, r in real.items()}
-    derivative = expr.xreplace(real).diff(real[x]).xreplace(back)
-    # sign() is piecewise constant: its derivative is zero wherever it is defined
-    return derivative.replace(sympy.DiracDelta, lambda *args: sympy.Integer(0))
+    back = {r: s for s, r in real.items()} | {d: a for a, d in held.items()}
+    return expr.xreplace(held).xreplace(real).diff(real[x]).xreplace(back)
 
 
 def _matrix(rows: int, cols: int, entries: dict) -> sympy.MatrixBase:
@@ -352,6 +356,12 @@ class System:
                 entries[i, j] = value
         return _matrix(M.rows, M.cols, entries)
 
+    def equilibrium(self, u0: Any = None, guess: Any = None, params: Any = None) -> dict:
+        """States where f(x, u0) = 0; see `bondsim.analysis.equilibrium`."""
+        from ..analysis.equilibrium import equilibrium
+
+        return equilibrium(self, u0=u0, guess=guess, params=params)
+
 
 class LinearSystem:
     """``dx/dt = A x + B u``, ``y = C x + D u``, symbolic (sympy) or numeric (numpy).
@@ -516,6 +526,80 @@ class LinearSystem:
             inputs=[s.name for s in self.inputs],
             outputs=[s.name for s in self.outputs],
         )
+
+    # Analysis, delegated to bondsim.analysis (imported lazily: core never imports it at load).
+
+    def poles(self, params: Mapping[Any, Any] | None = None):
+        """Eigenvalues of A; see `bondsim.analysis.poles`."""
+        from ..analysis.poles import poles
+
+        return poles(self, params)
+
+    def zeros(self, params: Mapping[Any, Any] | None = None):
+        """Invariant zeros; see `bondsim.analysis.zeros`."""
+        from ..analysis.poles import zeros
+
+        return zeros(self, params)
+
+    def dcgain(self, params: Mapping[Any, Any] | None = None):
+        """Steady-state gain G(0); see `bondsim.analysis.dcgain`."""
+        from ..analysis.poles import dcgain
+
+        return dcgain(self, params)
+
+    def transfer_function(self, params: Mapping[Any, Any] | None = None) -> sympy.Matrix:
+        """C (sI - A)^-1 B + D in the symbol s; see `bondsim.analysis.transfer_function`."""
+        from ..analysis.transfer import transfer_function
+
+        return transfer_function(self, params)
+
+    def minimal(self, params: Mapping[Any, Any] | None = None, tol: float | None = None):
+        """A minimal realization; see `bondsim.analysis.minimal`."""
+        from ..analysis.realization import minimal
+
+        return minimal(self, params, tol)
+
+    def controllable(self, params: Mapping[Any, Any] | None = None,
+                     tol: float | None = None) -> bool:
+        """Full-rank controllability matrix; see `bondsim.analysis.controllable`."""
+        from ..analysis.realization import controllable
+
+        return controllable(self, params, tol)
+
+    def observable(self, params: Mapping[Any, Any] | None = None,
+                   tol: float | None = None) -> bool:
+        """Full-rank observability matrix; see `bondsim.analysis.observable`."""
+        from ..analysis.realization import observable
+
+        return observable(self, params, tol)
+
+    def step_response(self, t: Any, t0: float = 0.0, amplitude: float = 1.0,
+                      input: Any = None, params: Mapping[Any, Any] | None = None):
+        """Exact step response; see `bondsim.analysis.step_response`."""
+        from ..analysis.responses import step_response
+
+        return step_response(self, t, t0=t0, amplitude=amplitude, input=input, params=params)
+
+    def impulse_response(self, t: Any, t0: float = 0.0, input: Any = None,
+                         params: Mapping[Any, Any] | None = None):
+        """Exact impulse response; see `bondsim.analysis.impulse_response`."""
+        from ..analysis.responses import impulse_response
+
+        return impulse_response(self, t, t0=t0, input=input, params=params)
+
+    def initial_response(self, t: Any, x0: Any, params: Mapping[Any, Any] | None = None):
+        """Exact free response from x0; see `bondsim.analysis.initial_response`."""
+        from ..analysis.responses import initial_response
+
+        return initial_response(self, t, x0, params=params)
+
+    def forced_response(self, t: Any, u: Any = 0.0, x0: Any = None,
+                        params: Mapping[Any, Any] | None = None):
+        """Exact response to a piecewise-linear input; see
+        `bondsim.analysis.forced_response`."""
+        from ..analysis.responses import forced_response
+
+        return forced_response(self, t, u, x0=x0, params=params)
 
 
 def _has_symbols(M: Any) -> bool:

@@ -98,7 +98,16 @@ class Signal:
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
-        """Sorted times where the value or the slope jumps (possibly by zero)."""
+        """Sorted times where the value or the slope jumps (possibly by zero).
+
+        A solver stops and restarts at each, so that a jump is met exactly. Noise and
+        wrapped functions report none.
+
+        Examples
+        --------
+        >>> (impulse(1, t0=2, width=0.5) + ramp(t0=1)).breakpoints
+        (1.0, 2.0, 2.5)
+        """
         return ()
 
     def __repr__(self) -> str:
@@ -155,7 +164,7 @@ class Signal:
 # --- the leaves --------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _Constant(Signal):
     value: float
 
@@ -169,7 +178,7 @@ class _Constant(Signal):
         return _call_text("constant", ("value", self.value, None))
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _Step(Signal):
     amplitude: float
     t0: float
@@ -188,7 +197,7 @@ class _Step(Signal):
         return _call_text("step", ("amplitude", self.amplitude, None), ("t0", self.t0, 0.0))
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _Impulse(Signal):
     area: float
     t0: float
@@ -211,7 +220,7 @@ class _Impulse(Signal):
         )
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _Ramp(Signal):
     slope: float
     t0: float
@@ -230,7 +239,7 @@ class _Ramp(Signal):
         return _call_text("ramp", ("slope", self.slope, None), ("t0", self.t0, 0.0))
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _Sine(Signal):
     amplitude: float
     omega: float
@@ -260,7 +269,7 @@ class _Sine(Signal):
         )
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _DampedSine(Signal):
     amplitude: float
     omega: float
@@ -287,7 +296,7 @@ class _DampedSine(Signal):
         )
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _Table(Signal):
     times: tuple[float, ...]
     values: tuple[float, ...]
@@ -353,7 +362,7 @@ def _gauss(u1: float | Times, u2: float | Times) -> float | Times:
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _WhiteNoise(Signal):
     power: float
     sample_time: float
@@ -407,7 +416,7 @@ class _WhiteNoise(Signal):
         )
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _Function(Signal):
     function: Callable[[float], float]
 
@@ -435,7 +444,7 @@ class _Function(Signal):
 # --- composites --------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _Sum(Signal):
     terms: tuple[Signal, ...]
 
@@ -450,7 +459,7 @@ class _Sum(Signal):
         return _union(self.terms)
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _Scaled(Signal):
     factor: float
     signal: Signal
@@ -466,7 +475,7 @@ class _Scaled(Signal):
         return self.signal.breakpoints
 
 
-@dataclass(frozen=True, repr=False, slots=True)
+@dataclass(frozen=True, repr=False)
 class _Product(Signal):
     factors: tuple[Signal, ...]
 
