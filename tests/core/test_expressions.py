@@ -131,9 +131,8 @@ def test_names_from_a_callable():
         asked.append(name)
         return sympy.Symbol(f"p_{name}")
 
-    assert parse_expression("m*x + sin(x)", lookup) == sympy.Symbol("p_m") * sympy.Symbol(
-        "p_x"
-    ) + sympy.sin(sympy.Symbol("p_x"))
+    p_m, p_x = sympy.symbols("p_m p_x")
+    assert parse_expression("m*x + sin(x)", lookup) == p_m * p_x + sympy.sin(p_x)
     assert sorted(set(asked)) == ["m", "x"]
 
 
