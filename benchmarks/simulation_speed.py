@@ -60,7 +60,7 @@ def main() -> None:
     system = rlc_ladder(n).state_equations()
     params = {**{f"R{k}": R for k in range(1, n + 1)}, **{f"L{k}": L for k in range(1, n + 1)},
               **{f"C{k}": C for k in range(1, n + 1)}}
-    from bondsim.simulate.compiled import CompiledSystem
+    from bondsim.simulate.compiled import CompiledSystem, compile_system
 
     compile_time = timed(lambda: CompiledSystem(system), repeat=1)
     rhs, jac = hand_written(n)
@@ -72,7 +72,7 @@ def main() -> None:
     ref = solve_ivp(rhs, (0, 50), y0, method="LSODA", t_eval=t_eval, jac=jac, rtol=1e-6,
                     atol=1e-9)
     assert np.allclose(ours.x, ref.y, atol=1e-4), "the two models disagree"
-    compiled = system._compiled
+    compiled = compile_system(system)
     p = compiled.parameters(params)
     x = np.random.default_rng(0).normal(size=2 * n)
     per_call_ours = timed(lambda: [compiled.rhs(0.0, x, [E], p) for _ in range(2000)]) / 2000
@@ -104,6 +104,15 @@ def main() -> None:
         hand_time = timed(baseline)
         print(f"| simulate with {method} | {ours_time:.3f} | {hand_time:.3f} | "
               f"{ours_time / hand_time:.2f} |")
+    try:
+        system.simulate(t_eval, inputs={"E": E}, params=params, backend="numba")
+        numba_time = timed(lambda: system.simulate(t_eval, inputs={"E": E}, params=params,
+                                                   backend="numba"))
+        hand_time = timed(runs["LSODA"])
+        print(f"| simulate with LSODA, numba backend | {numba_time:.3f} | {hand_time:.3f} | "
+              f"{numba_time / hand_time:.2f} |")
+    except Exception as error:  # numba is optional
+        print(f"numba backend not measured: {error}")
 
 
 if __name__ == "__main__":

@@ -266,7 +266,8 @@ class System:
 
     def simulate(self, t: Any, x0: Any = None, inputs: Any = None, params: Any = None,
                  method: str | None = None, rtol: float = 1e-6, atol: float = 1e-9,
-                 max_step: float = float("inf"), events: Any = None, z0: Any = None):
+                 max_step: float = float("inf"), events: Any = None, z0: Any = None,
+                 backend: str = "python"):
         """Integrate the model over time.
 
         Parameters
@@ -289,6 +290,8 @@ class System:
             Zero crossings that stop the run or reset states.
         z0 : mapping or sequence, optional
             Initial guess of the algebraic variables (IDA makes them consistent).
+        backend : {"python", "numba"}
+            Generated Python code (default), or the same compiled by numba (``[fast]``).
 
         Returns
         -------
@@ -311,7 +314,8 @@ class System:
         from ..simulate.run import simulate
 
         return simulate(self, t, x0=x0, inputs=inputs, params=params, method=method,
-                        rtol=rtol, atol=atol, max_step=max_step, events=events, z0=z0)
+                        rtol=rtol, atol=atol, max_step=max_step, events=events, z0=z0,
+                        backend=backend)
 
     def _eliminate_algebraic(self, A, B, C, D, point, z0):
         z = self.algebraic

@@ -30,17 +30,21 @@ class _Printer(PythonCodePrinter):
         raise ModelError(f"cannot generate code for the function {expr.func.__name__}")
 
 
-def _generate(name: str, args: Sequence[str], exprs: Sequence[sympy.Expr],
-              rename: dict) -> str:
-    """Source of ``def name(*args): return [exprs...]`` with CSE."""
+def _generate(name: str, args: Sequence[str], exprs: Sequence[sympy.Expr], rename: dict,
+              array: bool = False) -> str:
+    """Source of ``def name(*args)`` returning `exprs` (a list, or a numpy array), with CSE."""
     printer = _Printer({"fully_qualified_modules": True, "standard": "python3"})
     exprs = [sympy.sympify(e).xreplace(rename) for e in exprs]
     replacements, reduced = sympy.cse(exprs, symbols=sympy.numbered_symbols("_c"),
                                       optimizations=None)
     lines = [f"def {name}({', '.join(args)}):"]
     lines += [f"    {s} = {printer.doprint(e)}" for s, e in replacements]
-    body = ", ".join(printer.doprint(e) for e in reduced)
-    lines.append(f"    return [{body}]")
+    if array:
+        lines.append(f"    _out = numpy.empty({len(reduced)})")
+        lines += [f"    _out[{i}] = {printer.doprint(e)}" for i, e in enumerate(reduced)]
+        lines.append("    return _out")
+    else:
+        lines.append(f"    return [{', '.join(printer.doprint(e) for e in reduced)}]")
     return "\n".join(lines)
 
 
@@ -50,6 +54,9 @@ class CompiledSystem:
     Parameters
     ----------
     system : System
+    backend : {"python", "numba"}
+        Plain Python functions (the default), or the same code compiled to machine code by
+        numba (the ``[fast]`` extra), which pays off on large models and long runs.
 
     Attributes
     ----------
@@ -67,8 +74,11 @@ class CompiledSystem:
     array([-6.])
     """
 
-    def __init__(self, system: System):
+    def __init__(self, system: System, backend: str = "python"):
+        if backend not in ("python", "numba"):
+            raise ModelError(f"unknown backend {backend!r}; use 'python' or 'numba'")
         self.system = system
+        self.backend = backend
         self.states = list(system.states)
         self.algebraic = list(system.algebraic)
         self.inputs = list(system.inputs)
@@ -83,6 +93,8 @@ class CompiledSystem:
         rename |= {s: sympy.Symbol(f"_p{i}") for i, s in enumerate(self.params)}
 
         def unpack(prefix, count, vector):
+            if backend == "numba":
+                return "".join(f"    _{prefix}{i} = {vector}[{i}]\n" for i in range(count))
             names = [f"_{prefix}{i}" for i in range(count)]
             return f"    {', '.join(names)}, = {vector}\n" if names else ""
 
@@ -106,15 +118,36 @@ class CompiledSystem:
         self._load()
 
     def _function_source(self, name: str, exprs: Sequence[sympy.Expr]) -> str:
-        source = _generate(name, ["_t", "x", "u", "p"], exprs, self._rename)
+        source = _generate(name, ["_t", "x", "u", "p"], exprs, self._rename,
+                           array=self.backend == "numba")
         first, rest = source.split("\n", 1)
         return f"{first}\n{self._header}{rest}"
 
     def _load(self) -> None:
-        namespace: dict[str, Any] = {"math": math}
-        exec(compile(self.source, "<bondsim generated>", "exec"), namespace)  # noqa: S102
+        namespace = self._exec(self.source)
         self._rhs, self._residuals = namespace["_rhs"], namespace["_residuals"]
         self._jac, self._outputs = namespace["_jac"], namespace["_outputs"]
+
+    def _exec(self, source: str) -> dict[str, Any]:
+        namespace: dict[str, Any] = {"math": math, "numpy": np}
+        exec(compile(source, "<bondsim generated>", "exec"), namespace)  # noqa: S102
+        if self.backend == "numba":
+            try:
+                import numba
+            except ImportError:
+                raise ModelError("backend='numba' needs numba: pip install 'bondsim[fast]'") \
+                    from None
+            for key, value in list(namespace.items()):
+                if key.startswith("_") and callable(value):
+                    namespace[key] = numba.njit(cache=False)(value)
+        return namespace
+
+    def _args(self, x: np.ndarray, u: Sequence[float], p: Sequence[float]):
+        """Arguments as each backend wants them: Python lists, or float arrays for numba."""
+        if self.backend == "numba":
+            return (np.asarray(x, dtype=float), np.asarray(u, dtype=float).reshape(-1),
+                    np.asarray(p, dtype=float).reshape(-1))
+        return list(x) if not isinstance(x, np.ndarray) else x.tolist(), list(u), list(p)
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
@@ -167,20 +200,19 @@ class CompiledSystem:
         [9.0]
         """
         source = self._function_source(name, [sympy.sympify(e) for e in exprs])
-        namespace: dict[str, Any] = {"math": math}
-        exec(compile(source, "<bondsim generated>", "exec"), namespace)  # noqa: S102
-        return namespace[name]
+        function = self._exec(source)[name]
+        return lambda t, x, u, p: list(function(t, *self._args(x, u, p)))
 
     def rhs(self, t: float, x: np.ndarray, u: Sequence[float], p: Sequence[float]) -> np.ndarray:
         """dx/dt (x holds the states, then the algebraic variables of a DAE)."""
-        return np.array(self._rhs(t, x.tolist(), list(u), p), dtype=float)
+        return np.array(self._rhs(t, *self._args(x, u, p)), dtype=float)
 
     def residuals(self, t: float, x: np.ndarray, u, p) -> np.ndarray:
-        return np.array(self._residuals(t, x.tolist(), list(u), p), dtype=float)
+        return np.array(self._residuals(t, *self._args(x, u, p)), dtype=float)
 
     def jac_values(self, t: float, x: np.ndarray, u, p) -> np.ndarray:
         """The Jacobian's nonzero entries, in the order of `jac_pattern` (column-major)."""
-        return np.array(self._jac(t, x.tolist(), list(u), p), dtype=float)
+        return np.array(self._jac(t, *self._args(x, u, p)), dtype=float)
 
     def jac(self, t: float, x: np.ndarray, u, p, sparse: bool | None = None):
         """The Jacobian of ``[f; r]`` in ``[x; z]``, dense or scipy-sparse (CSC)."""
@@ -196,10 +228,10 @@ class CompiledSystem:
         return dense
 
     def outputs(self, t: float, x: np.ndarray, u, p) -> np.ndarray:
-        return np.array(self._outputs(t, x.tolist(), list(u), p), dtype=float)
+        return np.array(self._outputs(t, *self._args(x, u, p)), dtype=float)
 
 
-def compile_system(system: System) -> CompiledSystem:
+def compile_system(system: System, backend: str = "python") -> CompiledSystem:
     """Compile `system` (cached on the System object, since its equations never change).
 
     Examples
@@ -208,8 +240,7 @@ def compile_system(system: System) -> CompiledSystem:
     >>> compile_system(System([x], [-x])).n_states
     1
     """
-    compiled = getattr(system, "_compiled", None)
-    if compiled is None:
-        compiled = CompiledSystem(system)
-        system._compiled = compiled
-    return compiled
+    cache = system.__dict__.setdefault("_compiled", {})
+    if backend not in cache:
+        cache[backend] = CompiledSystem(system, backend)
+    return cache[backend]

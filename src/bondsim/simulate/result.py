@@ -120,7 +120,7 @@ class SimResult:
         from .compiled import compile_system
         from .events import _expression
 
-        compiled = compile_system(self.system)
+        compiled = compile_system(self.system)  # the python backend: evaluated once per point
         fn = compiled.function([_expression(self.system, expr, "expression")])
         xz = np.vstack([self.x, self.z]) if self.z.size else self.x
         return np.array([fn(t, xz[:, k].tolist(), self.u[:, k].tolist(), self.params)[0]

@@ -71,6 +71,7 @@ def simulate(
     max_step: float = np.inf,
     events: Sequence[Any] | None = None,
     z0: Mapping[Any, Any] | Sequence[float] | None = None,
+    backend: str = "python",
 ) -> SimResult:
     """Simulate `system`; see `System.simulate`."""
     if method is None:
@@ -83,7 +84,7 @@ def simulate(
             "simulate it with method='IDA' (pip install 'bondsim[dae]')"
         )
     times = _times(t)
-    compiled = compile_system(system)
+    compiled = compile_system(system, backend)
     p = compiled.parameters(params)
     x = np.zeros(compiled.n_states)
     for symbol, value in resolve_values(x0, system.states, "state").items():

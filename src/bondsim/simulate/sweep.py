@@ -197,7 +197,7 @@ def sweep(
     [0.3679, 0.1353]
     """
     unknown = set(options) - {"x0", "inputs", "method", "rtol", "atol", "max_step",
-                              "events", "z0"}
+                              "events", "z0", "backend"}
     if unknown:
         raise ModelError(f"sweep got unknown option(s) {', '.join(sorted(unknown))}")
     names, runs = _runs(system, space, samples, seed)
@@ -205,7 +205,7 @@ def sweep(
         metrics = {f"final({s.name})": f"final({s.name})" for s in system.states}
     metric_fns = {name: _metric(spec) for name, spec in metrics.items()}
     options = dict(options, t=t)
-    compile_system(system)  # once, here; the compiled code travels with the System
+    compile_system(system, options.get("backend", "python"))  # once; travels with the System
     show = len(runs) > 20 if progress is None else progress
     rows: list[dict] = []
     if client is not None:
