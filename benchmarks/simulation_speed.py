@@ -13,9 +13,8 @@ import argparse
 import time
 
 import numpy as np
-from scipy.integrate import solve_ivp
-
 from derivation_scaling import rlc_ladder
+from scipy.integrate import solve_ivp
 
 R, L, C, E = 1.0, 0.5, 0.2, 1.0
 

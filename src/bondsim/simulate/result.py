@@ -157,6 +157,9 @@ class SimResult:
     def energy_balance(self) -> EnergyBalance:
         """Audit the energy of a bond-graph model along the trajectory.
 
+        The powers are integrated over the output times (Simpson's rule), so the residual
+        reflects the solver's error only where the outputs resolve the fastest transient.
+
         Raises
         ------
         SimulationError
