@@ -228,24 +228,20 @@ def build_equations(graph: BondGraph, report: CausalityReport) -> EquationSet:
             s = _sign(element, bond, element.orientation == "in")
             effort_in = receiver[bond.number] == element.name
             power_in = e * f if bond.head == element.name else -e * f
+            if isinstance(element, R):
+                energy["dissipated"][element.name] = power_in
             if isinstance(element, (Se, Sf)):
                 energy["supplied"][element.name] = -power_in
-            elif isinstance(element, R):
-                energy["dissipated"][element.name] = power_in
-            if isinstance(element, Se):
+                is_se = isinstance(element, Se)
                 value = ns.inputs.get(element.name)
                 if value is None:
-                    value = ns.value(element, element.value, "effort")
-                    if not isinstance(element, MSe):
-                        check_constant(element, value, "effort", MSe)
-                add(e, value, element, e)
-            elif isinstance(element, Sf):
-                value = ns.inputs.get(element.name)
-                if value is None:
-                    value = ns.value(element, element.value, "flow")
-                    if not isinstance(element, MSf):
-                        check_constant(element, value, "flow", MSf)
-                add(f, s * value, element, f)
+                    value = ns.value(element, element.value, element.keys[0])
+                    if not isinstance(element, (MSe, MSf)):
+                        check_constant(element, value, element.keys[0], MSe if is_se else MSf)
+                if is_se:
+                    add(e, value, element, e)
+                else:
+                    add(f, s * value, element, f)
             elif isinstance(element, R):
                 local = {"e": e, "f": s * f}
                 if element.key == "flow":
