@@ -201,3 +201,11 @@ def test_numba_backend_gives_the_same_trajectory():
     np.testing.assert_allclose(fast["Fk"], plain["Fk"], atol=1e-12)
     with pytest.raises(bs.ModelError, match="unknown backend"):
         sys.simulate(1, backend="fortran", params=MSD_PARAMS)
+
+
+def test_missing_sundials_names_the_extra(rc, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "sksundae", None)  # as if scikit-sundae were absent
+    with pytest.raises(bs.SimulationError, match=r"bondsim\[dae\]"):
+        rc.simulate(1, params={"R1": 1, "C1": 1}, method="CVODE")
