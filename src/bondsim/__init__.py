@@ -46,9 +46,24 @@ from .simulate.sweep import SweepTable, sweep
 
 __version__ = "0.1.0"
 
+# the analysis back end loads on first use, keeping `import bondsim` light
+_ANALYSIS = (
+    "modes", "stability", "step_info", "equilibrium", "minimal", "kalman_decomposition",
+    "controllability_matrix", "observability_matrix", "transfer_function", "zpk", "bode",
+    "pole_zero_map", "Mode", "Stability", "StepInfo", "Response",
+)
+
+
+def __getattr__(name: str):
+    if name in _ANALYSIS:
+        from . import analysis
+
+        return getattr(analysis, name)
+    raise AttributeError(f"module 'bondsim' has no attribute {name!r}")
+
 __all__ = [
     "BondGraph", "Bond", "CausalityReport", "Se", "Sf", "MSe", "MSf", "R", "C", "I", "TF",
     "GY", "MTF", "MGY", "Zero", "One", "De", "Df", "Dq", "Dp", "System", "LinearSystem",
     "BondsimError", "ModelError", "CausalityError", "ParseError", "SimulationError", "t",
-    "Event", "SimResult", "sweep", "SweepTable",
+    "Event", "SimResult", "sweep", "SweepTable", *_ANALYSIS,
 ]

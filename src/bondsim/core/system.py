@@ -361,7 +361,14 @@ class System:
         return _matrix(M.rows, M.cols, entries)
 
     def equilibrium(self, u0: Any = None, guess: Any = None, params: Any = None) -> dict:
-        """States where f(x, u0) = 0; see `bondsim.analysis.equilibrium`."""
+        """States where f(x, u0) = 0; see `bondsim.analysis.equilibrium`.
+
+        Examples
+        --------
+        >>> x, F, k = sympy.symbols("x F k")
+        >>> System([x], [F - k * x], inputs=[F]).equilibrium(u0={"F": 2})
+        {x: 2/k}
+        """
         from ..analysis.equilibrium import equilibrium
 
         return equilibrium(self, u0=u0, guess=guess, params=params)
@@ -400,11 +407,15 @@ class LinearSystem:
         outputs: Sequence[Any] | None = None,
         params: Mapping[Any, Any] | None = None,
     ):
-        matrices = [self._as_matrix(M) for M in (A, B, C, D)]
+        given = (A, B, C, D)
+        matrices = [self._as_matrix(M) for M in given]
         symbolic = any(isinstance(M, sympy.MatrixBase) for M in matrices)
-        if symbolic:
+        if symbolic:  # from what was given, so that integers stay exact
             matrices = [
-                M if isinstance(M, sympy.MatrixBase) else sympy.Matrix(M) for M in matrices
+                M if isinstance(M, sympy.MatrixBase)
+                else sympy.Matrix(np.asarray(raw, dtype=object).reshape(M.shape).tolist())
+                if np.size(raw) else sympy.zeros(*M.shape)
+                for M, raw in zip(matrices, given)
             ]
         self.A, self.B, self.C, self.D = matrices
         n, m, p = self.A.shape[0], self.B.shape[1], self.C.shape[0]
@@ -534,65 +545,130 @@ class LinearSystem:
     # Analysis, delegated to bondsim.analysis (imported lazily: core never imports it at load).
 
     def poles(self, params: Mapping[Any, Any] | None = None):
-        """Eigenvalues of A; see `bondsim.analysis.poles`."""
+        """Eigenvalues of A; see `bondsim.analysis.poles`.
+
+        Examples
+        --------
+        >>> LinearSystem([[-2.0]], [[1.0]], [[1.0]], [[0.0]]).poles()
+        array([-2.+0.j])
+        """
         from ..analysis.poles import poles
 
         return poles(self, params)
 
     def zeros(self, params: Mapping[Any, Any] | None = None):
-        """Invariant zeros; see `bondsim.analysis.zeros`."""
+        """Invariant zeros; see `bondsim.analysis.zeros`.
+
+        Examples
+        --------
+        >>> LinearSystem([[-2.0]], [[1.0]], [[1.0]], [[1.0]]).zeros()  # (s + 3)/(s + 2)
+        array([-3.+0.j])
+        """
         from ..analysis.poles import zeros
 
         return zeros(self, params)
 
     def dcgain(self, params: Mapping[Any, Any] | None = None):
-        """Steady-state gain G(0); see `bondsim.analysis.dcgain`."""
+        """Steady-state gain G(0); see `bondsim.analysis.dcgain`.
+
+        Examples
+        --------
+        >>> LinearSystem([[-2.0]], [[1.0]], [[4.0]], [[0.0]]).dcgain()
+        array([[2.]])
+        """
         from ..analysis.poles import dcgain
 
         return dcgain(self, params)
 
     def transfer_function(self, params: Mapping[Any, Any] | None = None) -> sympy.Matrix:
-        """C (sI - A)^-1 B + D in the symbol s; see `bondsim.analysis.transfer_function`."""
+        """C (sI - A)^-1 B + D in the symbol s; see `bondsim.analysis.transfer_function`.
+
+        Examples
+        --------
+        >>> a = sympy.Symbol("a")
+        >>> LinearSystem(*(sympy.Matrix([[e]]) for e in (-a, 1, 1, 0))).transfer_function()
+        Matrix([[1/(a + s)]])
+        """
         from ..analysis.transfer import transfer_function
 
         return transfer_function(self, params)
 
     def minimal(self, params: Mapping[Any, Any] | None = None, tol: float | None = None):
-        """A minimal realization; see `bondsim.analysis.minimal`."""
+        """A minimal realization; see `bondsim.analysis.minimal`.
+
+        Examples
+        --------
+        >>> LinearSystem(-np.eye(2), [[1.0], [0.0]], [[1.0, 1.0]], [[0.0]]).minimal().A
+        array([[-1.]])
+        """
         from ..analysis.realization import minimal
 
         return minimal(self, params, tol)
 
     def controllable(self, params: Mapping[Any, Any] | None = None,
                      tol: float | None = None) -> bool:
-        """Full-rank controllability matrix; see `bondsim.analysis.controllable`."""
+        """Full-rank controllability matrix; see `bondsim.analysis.controllable`.
+
+        Examples
+        --------
+        >>> LinearSystem(-np.eye(2), [[1.0], [0.0]], [[1.0, 1.0]], [[0.0]]).controllable()
+        False
+        """
         from ..analysis.realization import controllable
 
         return controllable(self, params, tol)
 
     def observable(self, params: Mapping[Any, Any] | None = None,
                    tol: float | None = None) -> bool:
-        """Full-rank observability matrix; see `bondsim.analysis.observable`."""
+        """Full-rank observability matrix; see `bondsim.analysis.observable`.
+
+        Examples
+        --------
+        >>> LinearSystem(-np.eye(2), [[1.0], [0.0]], [[1.0, 1.0]], [[0.0]]).observable()
+        False
+        """
         from ..analysis.realization import observable
 
         return observable(self, params, tol)
 
     def step_response(self, t: Any, t0: float = 0.0, amplitude: float = 1.0,
                       input: Any = None, params: Mapping[Any, Any] | None = None):
-        """Exact step response; see `bondsim.analysis.step_response`."""
+        """Exact step response; see `bondsim.analysis.step_response`.
+
+        Examples
+        --------
+        >>> t, y = LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]).step_response([0, 1])
+        >>> np.allclose(y, 1 - np.exp(-t))
+        True
+        """
         from ..analysis.responses import step_response
 
         return step_response(self, t, t0=t0, amplitude=amplitude, input=input, params=params)
 
     def impulse_response(self, t: Any, t0: float = 0.0, input: Any = None,
                          params: Mapping[Any, Any] | None = None):
-        """Exact impulse response; see `bondsim.analysis.impulse_response`."""
+        """Exact impulse response; see `bondsim.analysis.impulse_response`.
+
+        Examples
+        --------
+        >>> t, y = LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]).impulse_response([0, 1])
+        >>> np.allclose(y, np.exp(-t))
+        True
+        """
         from ..analysis.responses import impulse_response
 
         return impulse_response(self, t, t0=t0, input=input, params=params)
 
     def initial_response(self, t: Any, x0: Any, params: Mapping[Any, Any] | None = None):
-        """Exact free response from x0; see `bondsim.analysis.initial_response`."""
+        """Exact free response from x0; see `bondsim.analysis.initial_response`.
+
+        Examples
+        --------
+        >>> lin = LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+        >>> t, y = lin.initial_response([0, 1], [2.0])
+        >>> np.allclose(y, 2 * np.exp(-t))
+        True
+        """
         from ..analysis.responses import initial_response
 
         return initial_response(self, t, x0, params=params)
@@ -600,7 +676,15 @@ class LinearSystem:
     def forced_response(self, t: Any, u: Any = 0.0, x0: Any = None,
                         params: Mapping[Any, Any] | None = None):
         """Exact response to a piecewise-linear input; see
-        `bondsim.analysis.forced_response`."""
+        `bondsim.analysis.forced_response`.
+
+        Examples
+        --------
+        >>> lin = LinearSystem([[0.0]], [[1.0]], [[1.0]], [[0.0]])
+        >>> t, y = lin.forced_response([0.0, 1.0, 2.0], [0.0, 1.0, 2.0])
+        >>> np.allclose(y, np.array(t) ** 2 / 2)
+        True
+        """
         from ..analysis.responses import forced_response
 
         return forced_response(self, t, u, x0=x0, params=params)

@@ -1,0 +1,67 @@
+"""Exact or floating-point arithmetic: which one an analysis of a `LinearSystem` runs in.
+
+A `LinearSystem` whose matrices are sympy matrices is analysed exactly (rational numbers,
+radicals, or parameters as symbols); one with numpy matrices, or a symbolic one given
+``params=``, is analysed in floating point with tolerances.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import sympy
+
+from ..core.errors import ModelError
+from ..core.system import LinearSystem
+
+__all__ = ["s", "as_linear_system", "is_exact", "numeric_system", "free_parameters"]
+
+#: The Laplace variable of every symbolic transfer function.
+s = sympy.Symbol("s")
+
+
+def as_linear_system(lin: Any, what: str = "this analysis") -> LinearSystem:
+    """`lin` itself when it is a `LinearSystem`, else a clear error."""
+    if not isinstance(lin, LinearSystem):
+        raise ModelError(
+            f"{what} needs a LinearSystem, got {type(lin).__name__}; "
+            "linearize a System first with sys.linearize()"
+        )
+    return lin
+
+
+def free_parameters(lin: LinearSystem) -> list[sympy.Symbol]:
+    """The symbols left in A, B, C, D (none for a numeric or an exact-number system)."""
+    if not lin.is_symbolic:
+        return []
+    free = set().union(*(M.free_symbols for M in lin))
+    return sorted(free, key=lambda x: x.name)
+
+
+def is_exact(lin: LinearSystem, params: Mapping[Any, Any] | None = None) -> bool:
+    """True when the analysis can run in exact sympy arithmetic (no ``params`` given)."""
+    return lin.is_symbolic and params is None
+
+
+def numeric_system(
+    lin: LinearSystem, params: Mapping[Any, Any] | None = None, what: str = "this analysis"
+) -> LinearSystem:
+    """`lin` with float matrices, naming missing parameters in the error.
+
+    Raises
+    ------
+    ModelError
+        When a parameter has neither a default nor a value in `params`.
+    """
+    lin = as_linear_system(lin, what)
+    try:
+        return lin.numeric(params)
+    except ModelError as error:
+        raise ModelError(f"{what} needs numbers: {error}") from None
+
+
+def float_matrices(lin: LinearSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A, B, C, D of a numeric system as float arrays."""
+    return tuple(np.asarray(M, dtype=float) for M in lin)  # type: ignore[return-value]

@@ -1,0 +1,163 @@
+"""Response, Bode and pole-zero plots. matplotlib is imported inside each function only
+(extra ``[plot]``), never at ``import bondsim``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..core.errors import ModelError
+
+__all__ = ["response_plot", "bode_plot", "pole_zero_plot"]
+
+
+def _pyplot():
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise ModelError("plotting needs matplotlib: pip install 'bondsim[plot]'") from None
+    return plt
+
+
+def response_plot(response: Any, ax: Any = None, **kwargs: Any):
+    """Each output of a time response against time.
+
+    Parameters
+    ----------
+    response : bondsim.analysis.Response
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new figure otherwise.
+    **kwargs
+        Passed to ``Axes.plot``.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> from bondsim import LinearSystem
+    >>> from bondsim.analysis import step_response
+    >>> lin = LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+    >>> ax = response_plot(step_response(lin, np.linspace(0, 5, 50)))
+    >>> ax.get_xlabel()
+    't [s]'
+    """
+    plt = _pyplot()
+    if ax is None:
+        _, ax = plt.subplots()
+    y = np.asarray(response.y)
+    rows = y.reshape(-1, response.t.size)
+    names = list(response.outputs)
+    if rows.shape[0] != len(names):  # several experiments: name output <- input
+        names = [f"{o} <- {i}" for o in response.outputs for i in response.inputs]
+    for row, name in zip(rows, names):
+        ax.plot(response.t, row, label=name, **kwargs)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("output")
+    ax.set_title(f"{response.kind} response")
+    ax.grid(True)
+    if len(names) > 1:
+        ax.legend()
+    return ax
+
+
+def bode_plot(data: Any, axes: Any = None, deg: bool = True, **kwargs: Any):
+    """Magnitude (dB) and phase against log frequency.
+
+    Parameters
+    ----------
+    data : FrequencyResponse or LinearSystem
+        A system is turned into data by `bondsim.analysis.bode`.
+    axes : pair of matplotlib.axes.Axes, optional
+    deg : bool, optional
+        Phase in degrees (default) or radians.
+    **kwargs
+        Passed to ``Axes.semilogx``.
+
+    Returns
+    -------
+    tuple of matplotlib.axes.Axes
+        Magnitude axes, phase axes.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> from bondsim import LinearSystem
+    >>> mag_ax, phase_ax = bode_plot(LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]))
+    >>> mag_ax.get_ylabel()
+    'magnitude [dB]'
+    """
+    from ..analysis.transfer import FrequencyResponse, bode
+
+    if not isinstance(data, FrequencyResponse):
+        data = bode(data)
+    plt = _pyplot()
+    if axes is None:
+        _, axes = plt.subplots(2, 1, sharex=True)
+    mag_ax, phase_ax = axes
+    response = data.response
+    for i in range(response.shape[0]):
+        for j in range(response.shape[1]):
+            label = f"{data.outputs[i]} <- {data.inputs[j]}" if data.outputs else None
+            g = response[i, j]
+            with np.errstate(divide="ignore"):
+                mag_ax.semilogx(data.omega, 20 * np.log10(np.abs(g)), label=label, **kwargs)
+            phase = np.unwrap(np.angle(g))
+            phase_ax.semilogx(data.omega, np.degrees(phase) if deg else phase, **kwargs)
+    mag_ax.set_ylabel("magnitude [dB]")
+    phase_ax.set_ylabel("phase [deg]" if deg else "phase [rad]")
+    phase_ax.set_xlabel("ω [rad/s]")
+    for ax in axes:
+        ax.grid(True, which="both")
+    if response.shape[0] * response.shape[1] > 1:
+        mag_ax.legend()
+    return mag_ax, phase_ax
+
+
+def pole_zero_plot(data: Any, ax: Any = None, **kwargs: Any):
+    """Poles (x) and zeros (o) in the complex s-plane.
+
+    Parameters
+    ----------
+    data : PoleZeroMap or LinearSystem
+    ax : matplotlib.axes.Axes, optional
+    **kwargs
+        Passed to ``Axes.scatter``.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> from bondsim import LinearSystem
+    >>> lin = LinearSystem([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[3.0, 2.0]], [[0.0]])
+    >>> pole_zero_plot(lin).get_xlabel()
+    'Re s'
+    """
+    from ..analysis.transfer import PoleZeroMap, pole_zero_map
+
+    if not isinstance(data, PoleZeroMap):
+        data = pole_zero_map(data)
+    plt = _pyplot()
+    if ax is None:
+        _, ax = plt.subplots()
+    ax.scatter(data.poles.real, data.poles.imag, marker="x", label="poles", **kwargs)
+    if data.zeros.size:
+        ax.scatter(data.zeros.real, data.zeros.imag, marker="o", facecolors="none",
+                   edgecolors="C1", label="zeros", **kwargs)
+    ax.axhline(0, color="0.6", linewidth=0.8)
+    ax.axvline(0, color="0.6", linewidth=0.8)
+    ax.set_xlabel("Re s")
+    ax.set_ylabel("Im s")
+    ax.grid(True)
+    ax.legend()
+    return ax
