@@ -1,17 +1,28 @@
-"""The ``bondsim`` command."""
+"""The ``bondsim`` command: check, derive, linearize, simulate and draw model files.
+
+FILE is a TOML model file (``.toml``, see docs/model-format.md) or a bond-list text file
+(any other name). Exit codes: 0 done, 1 an error in the model (its file and line are named),
+2 a usage error (bad arguments, a file that cannot be read).
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import threading
+import time
+import warnings
 from collections.abc import Sequence
+from typing import Any, TextIO
 
 import sympy
 
 from .bondgraph import BondGraph
-from .core.errors import BondsimError
+from .core.errors import BondsimError, ModelError
 
-__all__ = ["main", "DEMO"]
+__all__ = ["main", "DEMO", "EXIT_OK", "EXIT_MODEL_ERROR", "EXIT_USAGE"]
+
+EXIT_OK, EXIT_MODEL_ERROR, EXIT_USAGE = 0, 1, 2
 
 #: Mughal Ex. 5.6/5.8, a mass-spring-damper driven by a force
 DEMO = """\
@@ -24,7 +35,11 @@ output Fk = e(k)
 """
 
 
-def _report(graph: BondGraph, out) -> None:
+class _UsageError(Exception):
+    """Bad arguments: exit code 2."""
+
+
+def _report(graph: BondGraph, out: TextIO) -> None:
     print(graph.assign_causality(), file=out)
     system = graph.state_equations()
     print("\nState equations", file=out)
@@ -38,12 +53,349 @@ def _report(graph: BondGraph, out) -> None:
 def _demo(args: argparse.Namespace) -> int:
     print(DEMO)
     _report(BondGraph.from_text(DEMO, name="mass_spring_damper"), sys.stdout)
-    return 0
+    print("\nNext: bondsim simulate examples/gallery/mass_spring_damper.toml --plot out.png")
+    return EXIT_OK
+
+
+def _load(path: str, caught: list | None = None):
+    from .io import load
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        try:
+            model = load(path)
+        except FileNotFoundError:
+            raise _UsageError(f"no such file: {path}") from None
+        except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:
+            raise _UsageError(f"cannot read {path}: {error}") from None
+    for warning in seen:
+        if caught is not None:
+            caught.append(str(warning.message))
+        else:
+            print(f"bondsim: warning: {warning.message}", file=sys.stderr)
+    return model
+
+
+def _names(symbols: Sequence[Any], units: dict[str, str] | None = None) -> str:
+    units = units or {}
+    return ", ".join(f"{s.name} [{units[s.name]}]" if s.name in units else s.name
+                     for s in symbols) or "none"
+
+
+def _check(args: argparse.Namespace) -> int:
+    notes: list[str] = []
+    model = _load(args.file, notes)
+    report = model.graph.assign_causality()
+    system = model.system()
+    print(f"Model {model.name or ''} ({args.file})".replace("  ", " "))
+    if model.description:
+        print(f"  {model.description.strip().splitlines()[0]}")
+    print(report)
+    print(f"  states: {_names(system.states, model.units)}")
+    print(f"  inputs: {_names(system.inputs, model.units)}")
+    print(f"  outputs: {_names(system.outputs, model.units)}")
+    values = []
+    for symbol, value in system.params.items():
+        unit = model.units.get(symbol.name)
+        values.append(f"{symbol.name} = {'?' if value is None else value}"
+                      + (f" {unit}" if unit else ""))
+    print(f"  parameters: {', '.join(values) or 'none'}")
+    for name in report.derivative_causality:
+        notes.append(f"{model.graph.elements[name].label} is in derivative causality: its "
+                     "state is eliminated (see 'dependent storage' in the equations)")
+    for loop in report.algebraic_loops:
+        notes.append(f"algebraic loop through {', '.join(loop)} (solved symbolically where "
+                     "linear)")
+    missing = [s.name for s, v in system.params.items() if v is None]
+    if missing:
+        notes.append(f"no value for parameter(s) {', '.join(missing)}: give them in "
+                     "[parameters] to simulate")
+    for note in notes:
+        print(f"warning: {note}")
+    print(f"ok: {len(system.states)} states, {len(system.inputs)} inputs, "
+          f"{len(system.outputs)} outputs, {len(notes)} warnings")
+    return EXIT_OK
 
 
 def _equations(args: argparse.Namespace) -> int:
-    _report(BondGraph.from_file(args.file), sys.stdout)
-    return 0
+    model = _load(args.file)
+    if args.listing:
+        print(model.graph.equations())
+    elif args.latex:
+        from .io import to_latex
+
+        print(to_latex(model.system()))
+    else:
+        print(model.system())
+    return EXIT_OK
+
+
+def _assignments(pairs: Sequence[str]) -> dict[str, float]:
+    values = {}
+    for pair in pairs:
+        name, sep, text = pair.partition("=")
+        try:
+            values[name.strip()] = float(text)
+        except ValueError:
+            sep = ""
+        if not sep or not name.strip():
+            raise _UsageError(f"--at {pair!r}: expected NAME=NUMBER, e.g. --at q_k=0.1")
+    return values
+
+
+def _resolved(params: dict, given: dict[str, float]) -> dict[sympy.Symbol, Any]:
+    """Parameter values, expression defaults evaluated through the others."""
+    values = {s: (sympy.sympify(v) if v is not None else None) for s, v in params.items()}
+    values |= {s: sympy.Float(given[s.name]) for s in params if s.name in given}
+    known = {s: v for s, v in values.items() if v is not None}
+    for _ in range(len(known)):
+        known = {s: v.xreplace(known) for s, v in known.items()}
+    return known
+
+
+def _matrix_text(matrix: Any) -> str:
+    if isinstance(matrix, sympy.MatrixBase):
+        return sympy.sstr(matrix.tolist())
+    return "[" + ", ".join("[" + ", ".join(f"{v:.6g}" for v in row) + "]"
+                           for row in matrix.tolist()) + "]"
+
+
+def _transfer_functions(lin: Any) -> sympy.Matrix:
+    try:
+        from .analysis import transfer_function
+    except ImportError:  # pragma: no cover - the analysis package is being written alongside
+        s = sympy.Symbol("s")
+        A, B, C, D = (sympy.Matrix(M) for M in lin)
+        return (C * (s * sympy.eye(A.rows) - A).inv() * B + D).applyfunc(sympy.cancel)
+    return transfer_function(lin)
+
+
+def _linearize(args: argparse.Namespace) -> int:
+    model = _load(args.file)
+    system = model.system()
+    at = _assignments(args.at or [])
+    states = {s.name for s in system.states}
+    inputs = {s.name for s in system.inputs}
+    params = {s.name for s in system.params}
+    unknown = [n for n in at if n not in states | inputs | params]
+    if unknown:
+        raise _UsageError(f"--at {', '.join(unknown)}: not a state, input or parameter of "
+                          f"{model.name}; states {', '.join(sorted(states)) or 'none'}, inputs "
+                          f"{', '.join(sorted(inputs)) or 'none'}, parameters "
+                          f"{', '.join(sorted(params)) or 'none'}")
+    lin = system.linearize(x0={n: v for n, v in at.items() if n in states},
+                           u0={n: v for n, v in at.items() if n in inputs})
+    given = {n: v for n, v in at.items() if n in params}
+    if args.numeric:
+        lin = lin.numeric(_resolved(system.params, given))
+    elif given:
+        from .core.system import LinearSystem
+
+        values = {sympy.Symbol(n): sympy.Float(v) for n, v in given.items()}
+        lin = LinearSystem(*(M.xreplace(values) for M in lin), states=lin.states,
+                           inputs=lin.inputs, outputs=lin.outputs)
+    point = ", ".join(f"{n} = {v:g}" for n, v in at.items() if n in states | inputs)
+    print(f"Linear model of {model.name} at {point or 'the origin (states and inputs 0)'}")
+    print(f"  states  x = [{', '.join(s.name for s in lin.states)}]")
+    print(f"  inputs  u = [{', '.join(s.name for s in lin.inputs)}]")
+    print(f"  outputs y = [{', '.join(s.name for s in lin.outputs)}]")
+    for name, matrix in zip("ABCD", lin):
+        print(f"{name} = {_matrix_text(matrix)}")
+    if not lin.outputs:
+        print("Transfer functions: the model has no outputs; declare some ([outputs] or "
+              "'output NAME = e(X)') to get them")
+        return EXIT_OK
+    print("Transfer functions")
+    G = _transfer_functions(lin)
+    for i, y in enumerate(lin.outputs):
+        for j, u in enumerate(lin.inputs):
+            print(f"  {y.name}/{u.name} = {sympy.sstr(G[i, j])}")
+    if args.numeric and lin.states:
+        import numpy as np
+
+        poles = np.linalg.eigvals(np.asarray(lin.A, dtype=float))
+        print("Poles: " + ", ".join(f"{p:.6g}" for p in sorted(poles, key=lambda p: p.real)))
+    return EXIT_OK
+
+
+class _Progress:
+    """A line on stderr with the simulated time and the wall time, for long runs."""
+
+    def __init__(self, t_end: float, stream: TextIO, show: bool, delay: float = 0.5):
+        self.t_end, self.stream, self.show, self.delay = t_end, stream, show, delay
+        self.clock = [0.0]
+        self.done = threading.Event()
+        self.shown = False
+        self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def watch(self, inputs: dict[str, Any]) -> dict[str, Any]:
+        """The inputs, each wrapped to report the times the solver asks for."""
+        from .simulate.signals import Signal, as_signal
+
+        clock = self.clock
+
+        class Watched(Signal):
+            def __init__(self, signal: Signal):
+                self.signal = signal
+
+            def __call__(self, t: Any) -> Any:
+                if isinstance(t, float):
+                    clock[0] = max(clock[0], t)
+                return self.signal(t)
+
+            @property
+            def breakpoints(self) -> tuple[float, ...]:
+                return self.signal.breakpoints
+
+        return {name: Watched(as_signal(value)) for name, value in inputs.items()}
+
+    def _line(self, elapsed: float) -> str:
+        if self.clock[0] > 0 and self.t_end > 0:
+            share = min(self.clock[0] / self.t_end, 1.0)
+            bar = "#" * int(share * 30)
+            return (f"\rsimulating [{bar:<30}] t = {self.clock[0]:.4g} / {self.t_end:g} "
+                    f"({share:4.0%}), {elapsed:.1f} s")
+        return f"\rsimulating to t = {self.t_end:g} ... {elapsed:.1f} s"
+
+    def _run(self) -> None:
+        start = time.perf_counter()
+        if self.done.wait(self.delay):
+            return
+        while not self.done.wait(0.25):
+            self.shown = True
+            print(self._line(time.perf_counter() - start), end="", file=self.stream,
+                  flush=True)
+
+    def __enter__(self) -> _Progress:
+        if self.show:
+            self.thread.start()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.done.set()
+        if self.show:
+            self.thread.join()
+        if self.shown:
+            print(file=self.stream)
+
+
+def _write_csv(result: Any, path: str) -> None:
+    import csv
+
+    rows = {"t": result.t, **result.states, **result.inputs, **result.outputs}
+    rows.update({z.name: result.z[i] for i, z in enumerate(result.system.algebraic)})
+    with open(path, "w", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(rows)
+        for k in range(result.t.size):
+            writer.writerow([f"{float(column[k]):.10g}" for column in rows.values()])
+
+
+def _plot(result: Any, model: Any, path: str) -> None:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise ModelError("--plot needs matplotlib: pip install 'bondsim[plot]'") from None
+    names = list(result.outputs) or list(result.states)
+    groups: dict[str, list[str]] = {}
+    for name in names:
+        groups.setdefault(model.units.get(name, ""), []).append(name)
+    fig, axes = plt.subplots(len(groups), 1, sharex=True, squeeze=False,
+                             figsize=(7, 2.2 + 1.8 * len(groups)))
+    for ax, (unit, members) in zip(axes[:, 0], groups.items()):
+        for name in members:
+            ax.plot(result.t, result[name], label=name)
+        label = ", ".join(members)
+        ax.set_ylabel(f"{label} [{unit}]" if unit else label)
+        ax.grid(True)
+        ax.legend(loc="best")
+    axes[-1, 0].set_xlabel(f"t [{model.units.get('t', 's')}]")
+    axes[0, 0].set_title(f"{model.name or 'model'}: simulated response")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    model = _load(args.file)
+    t_end = args.t_end if args.t_end is not None else model.setting("t_end")
+    if not t_end > model.setting("t_start"):
+        raise _UsageError(f"--t-end {t_end:g} must be later than t_start = "
+                          f"{model.setting('t_start'):g}")
+    show = args.progress or sys.stderr.isatty()
+    with _Progress(float(t_end), sys.stderr, show, delay=0.0 if args.progress else 0.5) as bar:
+        result = model.simulate(model.times(t_end), inputs=bar.watch(model.inputs))
+    print(f"Simulated {model.name} to t = {result.t[-1]:g}: {result.message}; "
+          f"{result.stats.get('nfev')} evaluations, {result.stats.get('wall_time', 0):.2f} s")
+    final = {**result.states, **result.outputs}
+    for name, values in final.items():
+        unit = model.units.get(name)
+        print(f"  {name}(t_end) = {float(values[-1]):.6g}" + (f" {unit}" if unit else ""))
+    if args.output:
+        _write_csv(result, args.output)
+        print(f"wrote {args.output} ({result.t.size} rows)")
+    if args.plot:
+        _plot(result, model, args.plot)
+        print(f"wrote {args.plot}")
+    return EXIT_OK
+
+
+def _draw(args: argparse.Namespace) -> int:
+    from .viz.drawing import draw
+
+    if not args.output.lower().endswith((".svg", ".png")):
+        raise _UsageError(f"-o {args.output}: give a .svg or .png file name")
+    model = _load(args.file)
+    drawing = draw(model.graph, args.output, engine=args.engine)
+    print(f"wrote {args.output}: {len(drawing.nodes)} elements, {len(drawing.bonds)} bonds")
+    return EXIT_OK
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="bondsim", description=__doc__.split("\n\n")[0],
+        epilog="exit codes: 0 ok, 1 model error, 2 usage error",
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def command(name: str, run, help: str) -> argparse.ArgumentParser:
+        sub = commands.add_parser(name, help=help, description=help)
+        sub.set_defaults(run=run)
+        return sub
+
+    command("demo", _demo, "derive a textbook model end to end (no files needed)")
+    check = command("check", _check, "causality report: strokes, integral/derivative "
+                    "causality, algebraic loops, warnings")
+    check.add_argument("file", help="a .toml model file or a bond-list text file")
+    equations = command("equations", _equations, "state and output equations")
+    equations.add_argument("file", help="a .toml model file or a bond-list text file")
+    form = equations.add_mutually_exclusive_group()
+    form.add_argument("--latex", action="store_true", help="as LaTeX (align*)")
+    form.add_argument("--listing", action="store_true",
+                      help="the causal equations per element, as 20-sim lists them")
+    linearize = command("linearize", _linearize, "A, B, C, D and the transfer functions")
+    linearize.add_argument("file", help="a .toml model file or a bond-list text file")
+    linearize.add_argument("--at", nargs="+", metavar="NAME=VALUE",
+                           help="operating point (states, inputs) and parameter values")
+    linearize.add_argument("--numeric", action="store_true",
+                           help="substitute the parameter values (from the file and --at)")
+    simulate = command("simulate", _simulate, "simulate with the file's inputs and settings")
+    simulate.add_argument("file", help="a .toml model file or a bond-list text file")
+    simulate.add_argument("--t-end", type=float, metavar="T", help="end time")
+    simulate.add_argument("-o", "--output", metavar="CSV", help="write the result as CSV")
+    simulate.add_argument("--plot", metavar="PNG", help="plot outputs (or states) to a file")
+    simulate.add_argument("--progress", action="store_true",
+                          help="show progress on stderr even when it is not a terminal")
+    draw = command("draw", _draw, "draw the bond graph with its causal strokes")
+    draw.add_argument("file", help="a .toml model file or a bond-list text file")
+    draw.add_argument("-o", "--output", required=True, metavar="FILE",
+                      help="graph.svg or graph.png")
+    draw.add_argument("--engine", choices=("auto", "dot", "layered"), default="auto",
+                      help="layout: graphviz dot, the built-in layered layout, or auto")
+    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -57,22 +409,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     ...
     0
     """
-    parser = argparse.ArgumentParser(prog="bondsim", description=__doc__)
-    commands = parser.add_subparsers(dest="command", required=True)
-    commands.add_parser("demo", help="derive a textbook model end to end").set_defaults(
-        run=_demo
-    )
-    equations = commands.add_parser(
-        "equations", help="causality, state equations and A, B, C, D of a bond-list file"
-    )
-    equations.add_argument("file")
-    equations.set_defaults(run=_equations)
-    args = parser.parse_args(argv)
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit:  # --help (0) or bad arguments (2)
+        return int(exit.code or 0)
     try:
         return args.run(args)
+    except _UsageError as error:
+        print(f"bondsim {args.command}: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
     except (BondsimError, OSError) as error:
-        print(f"bondsim: error: {error}", file=sys.stderr)
-        return 1
+        print(f"bondsim {args.command}: error: {error}", file=sys.stderr)
+        return EXIT_MODEL_ERROR
 
 
 if __name__ == "__main__":  # pragma: no cover
