@@ -43,6 +43,8 @@ from .core.system import LinearSystem, System
 from .simulate.events import Event
 from .simulate.result import SimResult
 from .simulate.sweep import SweepTable, sweep
+from .io import Model, load, save
+from .viz.drawing import draw
 
 __version__ = "0.1.0"
 
@@ -65,5 +67,5 @@ __all__ = [
     "BondGraph", "Bond", "CausalityReport", "Se", "Sf", "MSe", "MSf", "R", "C", "I", "TF",
     "GY", "MTF", "MGY", "Zero", "One", "De", "Df", "Dq", "Dp", "System", "LinearSystem",
     "BondsimError", "ModelError", "CausalityError", "ParseError", "SimulationError", "t",
-    "Event", "SimResult", "sweep", "SweepTable", *_ANALYSIS,
+    "Event", "SimResult", "sweep", "SweepTable", "Model", "load", "save", "draw", *_ANALYSIS,
 ]

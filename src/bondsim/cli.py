@@ -100,12 +100,11 @@ def _check(args: argparse.Namespace) -> int:
         values.append(f"{symbol.name} = {'?' if value is None else value}"
                       + (f" {unit}" if unit else ""))
     print(f"  parameters: {', '.join(values) or 'none'}")
-    for name in report.derivative_causality:
-        notes.append(f"{model.graph.elements[name].label} is in derivative causality: its "
-                     "state is eliminated (see 'dependent storage' in the equations)")
-    for loop in report.algebraic_loops:
-        notes.append(f"algebraic loop through {', '.join(loop)} (solved symbolically where "
-                     "linear)")
+    notes.extend(f"{model.graph.elements[name].label} is in derivative causality: its state "
+                 "is eliminated (see 'dependent storage' in the equations)"
+                 for name in report.derivative_causality)
+    notes.extend(f"algebraic loop through {', '.join(loop)} (solved symbolically where linear)"
+                 for loop in report.algebraic_loops)
     missing = [s.name for s, v in system.params.items() if v is None]
     if missing:
         notes.append(f"no value for parameter(s) {', '.join(missing)}: give them in "

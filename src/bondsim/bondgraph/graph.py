@@ -456,3 +456,8 @@ class BondGraph:
             f"<BondGraph {self.name or ''}{' ' if self.name else ''}with "
             f"{len(self.elements)} elements, {len(self.bonds)} bonds>"
         )
+
+    def _repr_svg_(self) -> str:
+        from ..viz.drawing import draw  # lazily: Jupyter shows the graph as its drawing
+
+        return draw(self).svg()

@@ -22,7 +22,7 @@ import sympy
 
 from bondsim.core.errors import ParseError
 
-__all__ = ["parse_expression"]
+__all__ = ["parse_expression", "as_expression"]
 
 MAX_LENGTH = 10_000
 MAX_DEPTH = 100
@@ -317,3 +317,16 @@ class _Parser:
         if too_large:
             raise self.error(node, f"{_OUT_OF_RANGE}: '{self.fragment(node)}'")
         return value
+
+
+def as_expression(value: object) -> sympy.Expr:
+    """A value given by a user as a sympy expression: text is parsed safely, never sympified.
+
+    Examples
+    --------
+    >>> as_expression("2*m"), as_expression(3)
+    (2*m, 3)
+    """
+    if isinstance(value, str):
+        return parse_expression(value)
+    return sympy.sympify(value, strict=True)

@@ -9,6 +9,7 @@ import numpy as np
 import sympy
 
 from .errors import ModelError
+from .expressions import as_expression
 from .symbols import derivative_symbol, resolve_values, t
 
 __all__ = ["System", "LinearSystem"]
@@ -373,6 +374,11 @@ class System:
 
         return equilibrium(self, u0=u0, guess=guess, params=params)
 
+    def _repr_latex_(self) -> str:
+        from ..io.latex import to_latex  # lazily: Jupyter shows the equations as LaTeX
+
+        return f"$${to_latex(self, environment='aligned')}$$"
+
 
 class LinearSystem:
     """``dx/dt = A x + B u``, ``y = C x + D u``, symbolic (sympy) or numeric (numpy).
@@ -503,7 +509,8 @@ class LinearSystem:
         missing = [s.name for s in self.params if s not in values]
         if missing:
             raise ModelError(f"no value for parameter(s) {', '.join(missing)}; pass params=")
-        values = {s: sympy.sympify(v) for s, v in values.items()}
+        values = {s: as_expression(v) for s, v in values.items()}
+        values = {s: v.xreplace(values) for s, v in values.items()}  # defaults like k = 2*m
         arrays = []
         for name, M in zip("ABCD", self):
             array = np.zeros(M.shape)

@@ -17,6 +17,7 @@ import sympy
 from sympy.printing.pycode import PythonCodePrinter
 
 from ..core.errors import ModelError
+from ..core.expressions import as_expression
 from ..core.symbols import resolve_values
 from ..core.system import System, _jacobian
 
@@ -179,7 +180,7 @@ class CompiledSystem:
         missing = [s.name for s in self.params if s not in chosen]
         if missing:
             raise ModelError(f"no value for parameter(s) {', '.join(missing)}; pass params=")
-        exact = {s: sympy.sympify(v) for s, v in chosen.items()}
+        exact = {s: as_expression(v) for s, v in chosen.items()}
         vector = []
         for symbol in self.params:
             try:

@@ -1,0 +1,95 @@
+"""Writing a `BondGraph` back as bond-list text (the syntax of `bondsim.bondgraph.text`).
+
+The text declares every element first, in the order the graph holds them (so states keep
+their order), then the bonds in their numbering order, the sensors' attachments, and the
+graph's parameters, inputs and outputs.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import sympy
+
+from ..bondgraph.elements import Sensor
+from ..bondgraph.graph import Bond, BondGraph
+from ..core.errors import ModelError
+
+__all__ = ["graph_text", "value_text"]
+
+_ARROWS = {None: "->", "head": "->|", "tail": "|->"}
+
+
+def value_text(value: Any) -> str:
+    """A parameter value as the bond-list syntax writes it.
+
+    Examples
+    --------
+    >>> value_text(0.1), value_text("1/k"), value_text(sympy.Symbol("k") ** 2)
+    ('0.1', '1/k', 'k**2')
+    """
+    if isinstance(value, str):
+        text = value.strip()
+    elif isinstance(value, bool):
+        raise ModelError(f"a parameter value cannot be a boolean ({value!r})")
+    elif isinstance(value, (int, float)):
+        text = repr(value)
+    elif isinstance(value, sympy.Basic):
+        text = sympy.sstr(value)
+    else:
+        raise ModelError(f"cannot write the value {value!r} as bond-list text")
+    if "\n" in text or "#" in text:
+        raise ModelError(f"the value {text!r} cannot be written on one bond-list line")
+    return text
+
+
+def _end(bond: Bond, which: str) -> str:
+    name, port = (bond.tail, bond.tail_port) if which == "tail" else (bond.head, bond.head_port)
+    return f"{name}.{port}" if port else name
+
+
+def graph_text(graph: BondGraph) -> str:
+    """The bond-list text that reads back into the same graph.
+
+    Raises
+    ------
+    ModelError
+        For what the text syntax cannot say: a bond with a preferred (not fixed) causal
+        stroke, or a value spanning lines. The model file's tables form can hold those.
+
+    Examples
+    --------
+    >>> bg = BondGraph.from_text("Se:F -> 1:v\\n1:v ->| C:k  compliance = 1/k\\n"
+    ...                          "1:v -> Df:speed\\noutput x = q(k)")
+    >>> print(graph_text(bg))
+    Se:F
+    1:v
+    C:k  compliance = 1/k
+    Df:speed
+    F -> v
+    v ->| k
+    v -> speed
+    output x = q(k)
+    """
+    lines = []
+    for element in graph.elements.values():
+        pairs = []
+        if element.key is not None:
+            pairs.append(f"{element.key} = {value_text(element.value)}")
+        pairs.extend(f"{word} = {getattr(element, word)}" for word in ("causality", "prefer")
+                     if getattr(element, word) is not None)
+        lines.append(element.label + (f"  {', '.join(pairs)}" if pairs else ""))
+    for bond in graph.bonds:
+        if bond.prefer is not None:
+            raise ModelError(
+                f"{bond} prefers its stroke at the {bond.prefer}; the bond-list text has no "
+                "way to say so: save the model in the tables form (form='tables')"
+            )
+        lines.append(f"{_end(bond, 'tail')} {_ARROWS[bond.causality]} {_end(bond, 'head')}")
+    lines.extend(f"{sensor.at} -> {sensor.name}" for sensor in graph.elements.values()
+                 if isinstance(sensor, Sensor) and sensor.at is not None)
+    for name, value in graph.params.items():
+        lines.append(f"param {name}" + ("" if value is None else f" = {value_text(value)}"))
+    lines.extend(f"input {name}" for name in graph.inputs)
+    lines.extend(f"output {name} = {value_text(expr)}" for name, expr in graph.outputs.items())
+    return "\n".join(lines)

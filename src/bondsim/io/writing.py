@@ -1,0 +1,208 @@
+"""Writing model files: the TOML subset bondsim writes, by hand (no TOML-writing dependency).
+
+What is written: top-level ``format``, ``name``, ``description`` and ``bondgraph`` (a
+multi-line literal string, or the ``[[elements]]``/``[[bonds]]`` tables), then the tables
+``[parameters]``, ``[initial]``, ``[inputs]``, ``[outputs]``, ``[units]`` and ``[simulation]``
+with bare or quoted keys; values are strings, integers, floats (their shortest round-trip
+form, ``inf`` and ``nan`` included), booleans, lists of strings, and ``{ value = ..., unit =
+"..." }`` inline tables. Reading it back with `tomllib` gives the same values.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+from ..bondgraph.elements import Sensor
+from ..bondgraph.graph import BondGraph
+from ..core.errors import ModelError
+from .bond_list import graph_text, value_text
+from .model import Model
+from .reading import FORMAT_VERSION
+
+__all__ = ["save", "dumps", "toml_value"]
+
+_BARE = re.compile(r"[A-Za-z0-9_-]+")
+_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f",
+            "\r": "\\r"}
+
+
+def _key(key: str) -> str:
+    return key if _BARE.fullmatch(key) else toml_value(key)
+
+
+def toml_value(value: Any) -> str:
+    """One TOML value.
+
+    Examples
+    --------
+    >>> toml_value("step(1, t0=1)"), toml_value(1e-6), toml_value(3), toml_value(["a"])
+    ('"step(1, t0=1)"', '1e-06', '3', '["a"]')
+    >>> toml_value(float("inf")), toml_value({"value": 2.0, "unit": "N/m"})
+    ('inf', '{ value = 2.0, unit = "N/m" }')
+    """
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        body = "".join(_ESCAPES.get(c, c if c >= " " and c != "\x7f" else f"\\u{ord(c):04x}")
+                       for c in value)
+        return f'"{body}"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{_key(k)} = {toml_value(v)}" for k, v in value.items()) + " }"
+    raise ModelError(f"cannot write {value!r} ({type(value).__name__}) to a model file")
+
+
+def _multiline(text: str) -> str:
+    """A multi-line string; literal (written exactly) unless the text cannot be one."""
+    if "'''" not in text and all(c >= " " or c in "\t\n" for c in text) and "\x7f" not in text:
+        return f"'''\n{text}'''"
+    return toml_value(text)
+
+
+def _parameter_value(value: Any) -> Any:
+    return value if isinstance(value, (int, float, str)) else value_text(value)
+
+
+def _tables(graph: BondGraph) -> list[str]:
+    lines = []
+    for element in graph.elements.values():
+        entry: dict[str, Any] = {"kind": element.kind, "name": element.name}
+        if isinstance(element, Sensor) and element.at is not None:
+            entry["at"] = element.at
+        if element.key is not None:
+            entry[element.key] = _parameter_value(element.value)
+        entry.update({word: getattr(element, word) for word in ("causality", "prefer")
+                      if getattr(element, word) is not None})
+        lines.append("\n[[elements]]")
+        lines.extend(f"{_key(k)} = {toml_value(v)}" for k, v in entry.items())
+    for bond in graph.bonds:
+        lines.append("\n[[bonds]]")
+        ends = (("from", bond.tail, bond.tail_port), ("to", bond.head, bond.head_port))
+        lines.extend(f"{key} = {toml_value(f'{n}.{p}' if p else n)}" for key, n, p in ends)
+        if bond.causality is not None:
+            lines.append(f"stroke = {toml_value(bond.causality)}")
+        if bond.prefer is not None:
+            lines.append(f"prefer = {toml_value(bond.prefer)}")
+    return lines
+
+
+def _text_unchanged(model: Model) -> bool:
+    """True when `model.text` still reads into a graph equal to `model.graph`."""
+    if model.text is None:
+        return False
+    try:
+        return graph_text(BondGraph.from_text(model.text)) == graph_text(model.graph)
+    except ModelError:
+        return False
+
+
+def dumps(model: Model, form: str | None = None) -> str:
+    """The model as TOML text; see `save`.
+
+    Examples
+    --------
+    >>> bg = BondGraph.from_text("Se:F -> 1:v\\n1:v -> I:m")
+    >>> print(dumps(Model(bg, name="mass", parameters={"m": 2.0}, units={"m": "kg"})))
+    format = 1
+    name = "mass"
+    bondgraph = '''
+    Se:F
+    1:v
+    I:m
+    F -> v
+    v -> m
+    '''
+    <BLANKLINE>
+    [parameters]
+    m = { value = 2.0, unit = "kg" }
+    <BLANKLINE>
+    """
+    if form not in (None, "text", "tables"):
+        raise ModelError(f"form must be 'text' or 'tables', got {form!r}")
+    graph = model.graph
+    if form is None:
+        form = "tables" if any(b.prefer for b in graph.bonds) else "text"
+    if form == "tables" and graph.params:
+        raise ModelError("the tables form has no 'param' statements; move the graph's "
+                         f"parameters ({', '.join(graph.params)}) to Model.parameters")
+    if form == "tables" and graph.outputs:
+        raise ModelError("the tables form has no 'output' statements; move the graph's "
+                         f"outputs ({', '.join(graph.outputs)}) to Model.outputs")
+    lines = [f"format = {FORMAT_VERSION}"]
+    if model.name:
+        lines.append(f"name = {toml_value(model.name)}")
+    if model.description:
+        text = model.description
+        lines.append(f"description = {_multiline(text) if chr(10) in text else toml_value(text)}")
+    if form == "text":
+        text = model.text if _text_unchanged(model) else graph_text(graph) + "\n"
+        lines.append(f"bondgraph = {_multiline(text)}")
+    else:
+        if graph.inputs:
+            lines.append(f"extra_inputs = {toml_value(list(graph.inputs))}")
+        lines.extend(_tables(graph))
+    units = dict(model.units)
+    for table, values in (("parameters", model.parameters), ("initial", model.initial),
+                          ("inputs", model.inputs), ("outputs", model.outputs)):
+        if not values:
+            continue
+        lines.append(f"\n[{table}]")
+        for name, value in values.items():
+            value = _parameter_value(value) if table == "parameters" else value
+            if name in units:
+                value = {"value": value, "unit": units.pop(name)}
+            lines.append(f"{_key(name)} = {toml_value(value)}")
+    for table, values in (("units", units), ("simulation", model.simulation)):
+        if values:
+            lines.append(f"\n[{table}]")
+            lines.extend(f"{_key(k)} = {toml_value(v)}" for k, v in values.items())
+    return "\n".join(lines) + "\n"
+
+
+def save(model: Model, path: str | PathLike, form: str | None = None) -> Path:
+    """Write `model` to a TOML model file that `load` reads back into the same model.
+
+    Parameters
+    ----------
+    model : Model
+    path : str or path-like
+    form : {"text", "tables"}, optional
+        How to write the bond graph: as bond-list text (default; the text as it was read
+        while the graph is unchanged) or as ``[[elements]]`` and ``[[bonds]]`` tables (chosen
+        by itself when a bond has a preferred stroke, which the text cannot say).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    ModelError
+        For a value TOML or the chosen form cannot hold.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from bondsim.io import load
+    >>> bg = BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R\\n1:a -> C:C")
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "rc.toml"
+    >>> _ = save(Model(bg, inputs={"E": "step(1)"}), path)
+    >>> load(path).inputs
+    {'E': 'step(1)'}
+    """
+    path = Path(path)
+    path.write_text(dumps(model, form), encoding="utf-8")
+    return path

@@ -1,0 +1,89 @@
+"""The gallery: every model file loads, checks, derives to the hand-derived equations (see each
+model's README in examples/gallery/), simulates, and survives a save/load round trip."""
+
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy
+
+from bondsim.io import load, save
+
+GALLERY = Path(__file__).parent.parent / "examples" / "gallery"
+MODELS = sorted(GALLERY.glob("*.toml"))
+
+# Hand-derived state equations, in the order of the states (from the READMEs).
+EXPECTED = {
+    "mass_spring_damper": ("p_m q_k", ["F - b*p_m/m - k*q_k", "p_m/m"]),
+    "rc_rl_circuit": ("q_C p_I", ["(E - q_C/C)/R1 + p_I/I", "E - q_C/C - R2*p_I/I"]),
+    "parallel_capacitors": ("q_C1", ["C1/(C1 + C2)*(E - q_C1/C1)/R"]),
+    "algebraic_loop": ("q_C", ["(R2*E - (R1 + R2)*q_C/C)/(R1*R2 + R1*R3 + R2*R3)"]),
+    "dc_motor": ("p_La p_J1", ["V - Ra*p_La/La - Km*p_J1/J1",
+                               "Km*p_La/La - b*p_J1/J1 - TL"]),
+    "geared_dc_motor": ("p_La p_J1", ["V - Ra*p_La/La - Km*p_J1/J1",
+                                      "J1*(Km*p_La/La - b*p_J1/J1)/(J1 + n**2*J2)"]),
+    "nonlinear_oscillator": ("p_m q_spring", [
+        "F - cd*(p_m/m)*Abs(p_m/m) - k*q_spring - k3*q_spring**3", "p_m/m"]),
+    "rotating_arm": ("p_J q_theta", ["T - kt*q_theta - b*l**2*cos(q_theta)**2*p_J/J",
+                                     "p_J/J"]),
+    "quarter_car": ("q_kt p_mu q_ks p_ms", [
+        "vr - p_mu/mu",
+        "kt*q_kt - ks*q_ks - bs*(p_mu/mu - p_ms/ms)",
+        "p_mu/mu - p_ms/ms",
+        "ks*q_ks + bs*(p_mu/mu - p_ms/ms)"]),
+    "two_tanks": ("q_tank1 q_tank2", [
+        "Q - Cd*sign(q_tank1/tank1 - q_tank2/tank2)*sqrt(Abs(q_tank1/tank1 - q_tank2/tank2))",
+        "Cd*sign(q_tank1/tank1 - q_tank2/tank2)*sqrt(Abs(q_tank1/tank1 - q_tank2/tank2))"
+        " - q_tank2/(tank2*drain)"]),
+    "dc_motor_rack_pinion": ("p_La p_J", [
+        "V - Ra*p_La/La - Km*p_J/J",
+        "J*(Km*p_La/La - bm*p_J/J - c*r**2*p_J/J - r*Fl)/(J + M*r**2)"]),
+}
+
+
+def test_the_gallery_is_complete():
+    assert {p.stem for p in MODELS} == set(EXPECTED)
+    for path in MODELS:
+        assert (GALLERY / f"{path.stem}.md").exists(), f"{path.stem} has no README"
+
+
+def equal_at_random_points(a: sympy.Expr, b: sympy.Expr) -> bool:
+    rng = random.Random(6)
+    names = sorted(a.free_symbols | b.free_symbols, key=str)
+    for _ in range(3):
+        point = {s: rng.uniform(0.5, 2.0) * rng.choice([1, -1] if s.name.startswith(("p_", "q_"))
+                                                        else [1]) for s in names}
+        if not np.isclose(float(a.xreplace(point)), float(b.xreplace(point)), rtol=1e-9):
+            return False
+    return True
+
+
+@pytest.mark.parametrize("path", MODELS, ids=[p.stem for p in MODELS])
+def test_gallery_model(path, tmp_path):
+    model = load(path)
+    report = model.graph.assign_causality()
+    assert len(report.strokes) == len(model.graph.bonds)
+    system = model.system()
+    states, f = EXPECTED[path.stem]
+    assert [s.name for s in system.states] == states.split()
+    for got, expected in zip(system.f, f):
+        assert equal_at_random_points(got, sympy.sympify(expected, locals={
+            n: sympy.Symbol(n) for n in ("I", "C", "E", "Q", "S")})), (got, expected)
+    assert all(v is not None for v in system.params.values()), "every parameter has a value"
+    result = model.simulate()
+    assert result.status == 0 and np.all(np.isfinite(result.x))
+    assert result.t[-1] == pytest.approx(model.setting("t_end"))
+    again = load(save(model, tmp_path / path.name))
+    other = again.system()
+    assert (other.f, other.g, other.params, other.states, other.inputs, other.dependent) == (
+        system.f, system.g, system.params, system.states, system.inputs, system.dependent)
+    assert (again.initial, again.inputs, again.units, again.simulation) == (
+        model.initial, model.inputs, model.units, model.simulation)
+
+
+def test_two_tanks_settle_where_the_hand_calculation_says():
+    """Steady state: p2 = Q*drain = 1000 Pa, p1 - p2 = (Q/Cd)**2 = 1111 Pa."""
+    result = load(GALLERY / "two_tanks.toml").simulate(t=np.linspace(0, 600, 601))
+    assert result["p2"][-1] == pytest.approx(1000, rel=1e-3)
+    assert result["p1"][-1] == pytest.approx(1000 + (0.01 / 3e-4) ** 2, rel=1e-3)
