@@ -40,10 +40,10 @@ from .bondgraph import (
 from .core.errors import BondsimError, CausalityError, ModelError, ParseError, SimulationError
 from .core.symbols import t
 from .core.system import LinearSystem, System
+from .io import Model, load, save
 from .simulate.events import Event
 from .simulate.result import SimResult
 from .simulate.sweep import SweepTable, sweep
-from .io import Model, load, save
 from .viz.drawing import draw
 
 __version__ = "0.1.0"
