@@ -298,24 +298,14 @@ def _plot(result: Any, model: Any, path: str) -> None:
         import matplotlib.pyplot as plt
     except ImportError:
         raise ModelError("--plot needs matplotlib: pip install 'bondsim[plot]'") from None
-    names = list(result.outputs) or list(result.states)
-    groups: dict[str, list[str]] = {}
-    for name in names:
-        groups.setdefault(model.units.get(name, ""), []).append(name)
-    fig, axes = plt.subplots(len(groups), 1, sharex=True, squeeze=False,
-                             figsize=(7, 2.2 + 1.8 * len(groups)))
-    for ax, (unit, members) in zip(axes[:, 0], groups.items()):
-        for name in members:
-            ax.plot(result.t, result[name], label=name)
-        label = ", ".join(members)
-        ax.set_ylabel(f"{label} [{unit}]" if unit else label)
-        ax.grid(True)
-        ax.legend(loc="best")
-    axes[-1, 0].set_xlabel(f"t [{model.units.get('t', 's')}]")
-    axes[0, 0].set_title(f"{model.name or 'model'}: simulated response")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    from .viz.plots import simulation_plot
+
+    axes = simulation_plot(result, units=model.units,
+                           title=f"{model.name or 'model'}: simulated response")
+    figure = axes[0].figure
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
 
 
 def _simulate(args: argparse.Namespace) -> int:

@@ -158,7 +158,9 @@ def test_result_access_table_and_plot(rc):
     assert set(res.states) == {"q_C1"} and set(res.outputs) == {"i"}
     frame = res.to_dataframe()
     assert list(frame.columns) == ["q_C1", "E", "i"] and frame.index.name == "t"
-    assert res.plot("q_C1", "i").get_xlabel() == "t"
+    axes = res.plot("q_C1", "i", units={"q_C1": "C", "i": "A"})
+    assert [ax.get_ylabel() for ax in axes] == ["q_C1 [C]", "i [A]"]
+    assert axes[-1].get_xlabel() == "t [s]"
     with pytest.raises(KeyError, match="no signal 'nope'"):
         res["nope"]
 

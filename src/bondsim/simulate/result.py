@@ -134,25 +134,16 @@ class SimResult:
             raise ModelError("to_dataframe needs pandas: pip install pandas") from None
         return pd.DataFrame(self._rows(), index=pd.Index(self.t, name="t"))
 
-    def plot(self, *names: str, ax=None):
+    def plot(self, *names: str, units: dict[str, str] | None = None, axes=None):
         """Plot the named signals (default: outputs, else states) against time.
 
-        Returns the matplotlib Axes (needs the ``[plot]`` extra).
+        Signals with the same unit share a panel; see `bondsim.viz.plots.simulation_plot`,
+        which also overlays several runs. Returns the list of matplotlib Axes (needs the
+        ``[plot]`` extra).
         """
-        try:
-            import matplotlib.pyplot as plt
-        except ImportError:
-            raise ModelError("plot needs matplotlib: pip install 'bondsim[plot]'") from None
-        if not names:
-            names = tuple(self.outputs or self.states)
-        if ax is None:
-            _, ax = plt.subplots()
-        for name in names:
-            ax.plot(self.t, self[name], label=name)
-        ax.set_xlabel("t")
-        ax.legend()
-        ax.grid(True)
-        return ax
+        from ..viz.plots import simulation_plot
+
+        return simulation_plot(self, list(names) or None, units=units, axes=axes)
 
     def energy_balance(self) -> EnergyBalance:
         """Audit the energy of a bond-graph model along the trajectory.

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..core.errors import ModelError
 
-__all__ = ["response_plot", "bode_plot", "pole_zero_plot"]
+__all__ = ["simulation_plot", "response_plot", "bode_plot", "pole_zero_plot"]
 
 
 def _pyplot():
@@ -19,6 +19,67 @@ def _pyplot():
     except ImportError:  # pragma: no cover - depends on the environment
         raise ModelError("plotting needs matplotlib: pip install 'bondsim[plot]'") from None
     return plt
+
+
+def simulation_plot(results: Any, names: Any = None, units: dict[str, str] | None = None,
+                    labels: Any = None, axes: Any = None, title: str | None = None):
+    """Signals of one or several simulations against time, one panel per unit.
+
+    Parameters
+    ----------
+    results : SimResult or list of SimResult
+        Several runs are overlaid, each signal in each run its own line.
+    names : list of str, optional
+        Signals to show; default the outputs, else the states.
+    units : dict, optional
+        Signal name -> unit for the axis labels (``"t"`` for time; default ``s``). Signals
+        with the same unit share a panel.
+    labels : list of str, optional
+        One legend label per run (e.g. the parameter value of a sweep).
+    axes : sequence of matplotlib Axes, optional
+        One per unit group; new figure otherwise.
+    title : str, optional
+
+    Returns
+    -------
+    list of matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import bondsim as bs
+    >>> rc = bs.BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> C:C1").state_equations()
+    >>> runs = [rc.simulate(3, inputs={"E": 1}, params={"R1": r, "C1": 1}) for r in (1, 2)]
+    >>> axes = simulation_plot(runs, ["q_C1"], units={"q_C1": "C"}, labels=["R=1", "R=2"])
+    >>> axes[0].get_ylabel(), len(axes[0].lines)
+    ('q_C1 [C]', 2)
+    """
+    plt = _pyplot()
+    runs = list(results) if isinstance(results, (list, tuple)) else [results]
+    units = units or {}
+    first = runs[0]
+    names = list(names) if names else list(first.outputs) or list(first.states)
+    groups: dict[str, list[str]] = {}
+    for name in names:
+        groups.setdefault(units.get(name, ""), []).append(name)
+    if axes is None:
+        fig, grid = plt.subplots(len(groups), 1, sharex=True, squeeze=False,
+                                 figsize=(7, 2.2 + 1.8 * len(groups)))
+        axes = list(grid[:, 0])
+    for ax, (unit, members) in zip(axes, groups.items()):
+        for k, result in enumerate(runs):
+            suffix = f" ({labels[k]})" if labels else (f" (run {k + 1})" if len(runs) > 1 else "")
+            for name in members:
+                ax.plot(result.t, result[name], label=f"{name}{suffix}")
+        text = ", ".join(members)
+        ax.set_ylabel(f"{text} [{unit}]" if unit else text)
+        ax.grid(True)
+        ax.legend(loc="best")
+    axes[-1].set_xlabel(f"t [{units.get('t', 's')}]")
+    if title:
+        axes[0].set_title(title)
+    return axes
 
 
 def response_plot(response: Any, ax: Any = None, **kwargs: Any):
