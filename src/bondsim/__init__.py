@@ -48,24 +48,37 @@ from .viz.drawing import draw
 
 __version__ = "0.1.0"
 
-# the analysis back end loads on first use, keeping `import bondsim` light
+# back ends and the Lagrangian front end load on first use, keeping `import bondsim` light
 _ANALYSIS = (
     "modes", "stability", "step_info", "equilibrium", "minimal", "kalman_decomposition",
     "controllability_matrix", "observability_matrix", "transfer_function", "zpk", "bode",
     "pole_zero_map", "Mode", "Stability", "StepInfo", "Response",
 )
+_LAGRANGE = (
+    "lagrangian", "hamiltonian", "to_hamiltonian", "LagrangianModel", "HamiltonianModel",
+    "PortHamiltonian",
+)
+_CONTROL = (
+    "place", "acker", "lqr", "reference_gain", "state_feedback", "integral_action", "observer",
+    "reduced_observer", "compensator", "PID", "PI", "PD", "lead_lag", "saturation",
+    "interconnect", "feedback", "series", "parallel", "tune_pid", "optimize_response",
+    "Envelope", "gain_schedule",
+)
+_LAZY = (dict.fromkeys(_ANALYSIS, "analysis") | dict.fromkeys(_LAGRANGE, "lagrange")
+         | dict.fromkeys(_CONTROL, "control"))
 
 
 def __getattr__(name: str):
-    if name in _ANALYSIS:
-        from . import analysis
+    if name in _LAZY:
+        from importlib import import_module
 
-        return getattr(analysis, name)
+        return getattr(import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module 'bondsim' has no attribute {name!r}")
+
 
 __all__ = [
     "BondGraph", "Bond", "CausalityReport", "Se", "Sf", "MSe", "MSf", "R", "C", "I", "TF",
     "GY", "MTF", "MGY", "Zero", "One", "De", "Df", "Dq", "Dp", "System", "LinearSystem",
     "BondsimError", "ModelError", "CausalityError", "ParseError", "SimulationError", "t",
-    "Event", "SimResult", "sweep", "SweepTable", "Model", "load", "save", "draw", *_ANALYSIS,
+    "Event", "SimResult", "sweep", "SweepTable", "Model", "load", "save", "draw", *_LAZY,
 ]

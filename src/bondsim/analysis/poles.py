@@ -229,7 +229,7 @@ def dcgain(lin: LinearSystem, params: Mapping | None = None):
             A, B, C, D = float_matrices(minimal(channel))
             if A.size == 0:
                 gain[i, j] = D[0, 0]
-            elif abs(np.linalg.det(A)) <= 1e-12 * max(1.0, np.linalg.norm(A, 2)) ** A.shape[0]:
+            elif np.linalg.cond(A) > 1e12:  # a pole at the origin: an integrator
                 gain[i, j] = np.inf * np.sign((C @ B)[0, 0] or 1.0)
             else:
                 gain[i, j] = (D - C @ np.linalg.solve(A, B))[0, 0]

@@ -58,7 +58,8 @@ class Event:
 
 def _expression(system: System, value: Any, what: str) -> sympy.Expr:
     """An expression of the system's symbols from text, a sympy expression or a number."""
-    names = {s.name: s for s in [*system.states, *system.inputs, *system.params, system.time]}
+    names = {s.name: s for s in [*system.states, *system.algebraic, *system.inputs,
+                                 *system.params, system.time]}
     if isinstance(value, str):
         return parse_expression(value, names)
     expr = sympy.sympify(value)

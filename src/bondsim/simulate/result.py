@@ -159,7 +159,9 @@ class SimResult:
         """
         energy = self.system.energy
         if not energy:
-            raise SimulationError("this model carries no energy terms (only bond graphs do)")
+            raise SimulationError(
+                "this model carries no energy terms (bond-graph and Lagrangian models do)"
+            )
         stored = self._sum(energy.get("stored", {}), "stored energy")
         supplied_power = self._sum(energy.get("supplied", {}), "source power")
         dissipated_power = self._sum(energy.get("dissipated", {}), "dissipation")
