@@ -67,7 +67,7 @@ class PIDTuning:
                    output=output, name=name)
 
 
-def _siso_polynomials(plant: Any, params: Mapping | None) -> tuple[np.ndarray, np.ndarray]:
+def _siso_matrices(plant: Any, params: Mapping | None) -> tuple[np.ndarray, ...]:
     from .feasibility import numeric_linear
 
     if isinstance(plant, System):
@@ -77,6 +77,69 @@ def _siso_polynomials(plant: Any, params: Mapping | None) -> tuple[np.ndarray, n
     if B.shape[1] != 1 or C.shape[0] != 1:
         raise ModelError(f"tune_pid tunes one loop: the plant has {B.shape[1]} inputs and "
                          f"{C.shape[0]} outputs; pick one of each (or use optimize_response)")
+    return A, B, C, D
+
+
+def _state_space_loop(A, B, C, D, kp, ki, kd, tf, integral: bool):
+    """Unity feedback r -> y under kp + ki/s + kd s/(tf s + 1), in state space.
+
+    States: the plant's, the integral of the error (when `integral`), the derivative filter
+    (when `tf`). A pure derivative (kd, no tf) needs D = 0; its kick at the step is the state
+    jump ``g kd B``, folded into the realization by the change of state ``w = z - B_d r``.
+    Returns None when the loop is ill-posed.
+    """
+    n = A.shape[0]
+    d = float(D[0, 0])
+    extra = (1 if integral else 0) + (1 if tf else 0)
+    size = n + extra
+    # u = Ku z + Kr r (+ Kd r' for a pure derivative), solved from u = kp e + ki xi + D-term
+    a = kp + (kd / tf if tf else 0.0)
+    ku = np.zeros((1, size))
+    ku[0, :n] = -a * C[0]
+    kdot = 0.0
+    if kd and not tf:
+        if d != 0.0:
+            return None
+        ku[0, :n] -= kd * (C @ A)[0]
+        kdot = kd
+    col = n
+    if integral:
+        ku[0, col] = ki
+        col += 1
+    if tf:
+        ku[0, col] = -kd / tf
+    scale = 1.0 + a * d + (kd * (C @ B)[0, 0] if kd and not tf else 0.0)
+    if abs(scale) < 1e-12:
+        return None
+    ku, kr, kd_r = ku / scale, a / scale, kdot / scale
+    # the error e = r - C x - D u, as a row on the states and a gain on r
+    ez = np.zeros((1, size))
+    ez[0, :n] = -C[0]
+    ez = ez - d * ku
+    er = 1.0 - d * kr
+    Acl = np.zeros((size, size))
+    Acl[:n, :n] = A
+    Acl[:n] += B @ ku
+    Bcl = np.zeros((size, 1))
+    Bcl[:n, 0] = B[:, 0] * kr
+    Bd = np.zeros((size, 1))
+    Bd[:n, 0] = B[:, 0] * kd_r
+    row = n
+    if integral:
+        Acl[row], Bcl[row, 0] = ez[0], er
+        row += 1
+    if tf:
+        Acl[row] = ez[0] / tf
+        Acl[row, row] -= 1.0 / tf
+        Bcl[row, 0] = er / tf
+    Ccl = np.zeros((1, size))
+    Ccl[0, :n] = C[0]
+    Ccl += d * ku
+    Dcl = d * kr
+    return Acl, Acl @ Bd + Bcl, Ccl, np.array([[(Ccl @ Bd)[0, 0] + Dcl]])
+
+
+def _siso_polynomials(A, B, C, D) -> tuple[np.ndarray, np.ndarray]:
     den = np.poly(A) if A.size else np.array([1.0])
     # det(sI - A + BC) = det(sI - A) (1 + C (sI - A)^-1 B) gives the numerator exactly
     numer = (np.poly(A - B @ C) - den if A.size else np.zeros(1)) + D[0, 0] * den
@@ -85,34 +148,6 @@ def _siso_polynomials(plant: Any, params: Mapping | None) -> tuple[np.ndarray, n
     if numer.size == 0:
         raise ModelError("tune_pid: the plant's transfer function is zero")
     return numer, den
-
-
-def _polynomial_system(num: np.ndarray, den: np.ndarray) -> LinearSystem:
-    """Controllable canonical form of num/den (proper), input r, output y."""
-    num, den = np.trim_zeros(num, "f"), np.trim_zeros(den, "f")
-    n = den.size - 1
-    a = den[1:] / den[0]
-    b = np.concatenate([np.zeros(n + 1 - num.size), num]) / den[0]
-    A = np.zeros((n, n))
-    if n:
-        A[:-1, 1:] = np.eye(n - 1)
-        A[-1] = -a[::-1]
-    B = np.zeros((n, 1))
-    if n:
-        B[-1, 0] = 1.0
-    C = (b[1:] - a * b[0])[::-1].reshape(1, n)
-    return LinearSystem(A, B, C, [[b[0]]], states=[f"x{i + 1}" for i in range(n)],
-                        inputs=["r"], outputs=["y"])
-
-
-def _loop(num, den, kp, ki, kd, tf):
-    """Closed-loop numerator and denominator under kp + ki/s + kd s/(tf s + 1)."""
-    filt = np.array([tf, 1.0]) if tf else np.array([1.0])
-    cn = np.polyadd(np.polyadd(kp * np.polymul([1.0, 0.0], filt), ki * filt),
-                    kd * np.array([1.0, 0.0, 0.0]))
-    cd = np.polymul([1.0, 0.0], filt)
-    top = np.polymul(cn, num)
-    return top, np.polyadd(np.polymul(cd, den), top)
 
 
 def tune_pid(plant: LinearSystem | System, rise_time: float | None = None,
@@ -171,10 +206,11 @@ def tune_pid(plant: LinearSystem | System, rise_time: float | None = None,
     for key, value in specs.items():
         if value is not None and not value > 0:
             raise ModelError(f"tune_pid: {key} must be positive, got {value}")
-    num, den = _siso_polynomials(plant, params)
+    A, B, C, D = _siso_matrices(plant, params)
+    _siso_polynomials(A, B, C, D)  # rejects a plant whose transfer function is zero
+    slowest = np.abs(np.linalg.eigvals(A)).max(initial=1.0) if A.size else 1.0
     horizon = t_final or (3.0 * settling_time if settling_time else
-                          30.0 * rise_time if rise_time else
-                          20.0 / max(1e-3, np.abs(np.roots(den)).max(initial=1.0)))
+                          30.0 * rise_time if rise_time else 20.0 / max(1e-3, slowest))
     t = np.linspace(0.0, horizon, 1001)
     names = {"pid": ("kp", "ki", "kd"), "pi": ("kp", "ki"), "pd": ("kp", "kd")}[structure]
 
@@ -184,15 +220,14 @@ def tune_pid(plant: LinearSystem | System, rise_time: float | None = None,
 
     def evaluate(z):
         kp, ki, kd = gains(z)
-        top, bottom = _loop(num, den, kp, ki, kd, derivative_filter)
-        bottom = np.trim_zeros(bottom, "f")
-        if bottom.size == 0 or bottom.size < np.trim_zeros(top, "f").size or \
-                abs(bottom[0]) < 1e-9 * np.abs(bottom).max():
+        loop = _state_space_loop(A, B, C, D, kp, ki, kd, derivative_filter, "ki" in names)
+        if loop is None:
             return None, None
-        if np.roots(bottom).real.max(initial=-1.0) >= -1e-9:
+        Acl, Bcl, Ccl, Dcl = loop
+        if np.linalg.eigvals(Acl).real.max(initial=-1.0) >= -1e-9:
             return None, None
-        closed = _polynomial_system(top, bottom)
-        final = float(np.polyval(top, 0.0) / np.polyval(bottom, 0.0))
+        closed = LinearSystem(Acl, Bcl, Ccl, Dcl, inputs=["r"], outputs=["y"])
+        final = float(Dcl[0, 0] - (Ccl @ np.linalg.solve(Acl, Bcl))[0, 0])
         _, y = closed.step_response(t)
         # measured from the value before the step (a feedthrough jumps at t = 0)
         return closed, step_info(t, y, y_final=final, settling_threshold=settling_threshold,
@@ -216,6 +251,7 @@ def tune_pid(plant: LinearSystem | System, rise_time: float | None = None,
         _, info = evaluate(z)
         return 1e3 if info is None else violation(info, _MARGIN)
 
+    num, den = _siso_polynomials(A, B, C, D)
     k0 = float(num[-1] / den[-1]) if den[-1] != 0 and num[-1] != 0 else 1.0
     scale = 1.0 / abs(k0)
     sign = math.copysign(1.0, k0)
