@@ -49,29 +49,35 @@ def main() -> None:
           " tune_pid (s) | one control step response (s) | ratio |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for n in (4, 16, 64):
-        lin = chain(n)
-        poles = -np.linspace(1.0, 3.0, n)
-        Q, R = np.eye(n), np.eye(1)
-        ours_place = best(lambda: bs.place(lin, poles))
-        theirs_place = best(lambda: control.place(lin.A, lin.B, poles))
-        ours_lqr = best(lambda: bs.lqr(lin, Q, R))
-        theirs_lqr = best(lambda: control.lqr(lin.A, lin.B, Q, R))
-        rates = np.linspace(1.0, 10.0, n)
-        modal = bs.LinearSystem(np.diag(-rates), np.ones((n, 1)), rates[None, :] / n, [[0.0]])
-        plant = control.ss(modal.A, modal.B, modal.C, modal.D)
-        loop = control.feedback(control.tf([2.0, 1.0], [1.0, 0.0]) * plant, 1)
-        t = np.linspace(0, 10, 2001)
-        one_step = best(lambda: control.step_response(loop, t))
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                ours_tune = best(lambda: bs.tune_pid(modal, settling_time=4.0, overshoot=10.0,
-                                                     settling_threshold=0.1), repeat=1)
-            tune = f"{ours_tune:.2f} | {one_step:.4f} | {ours_tune / one_step:.0f}"
-        except bs.ModelError as error:
-            tune = f"fails: {str(error)[:40]} | {one_step:.4f} | -"
-        print(f"| {n} | {ours_place:.4f} | {theirs_place:.4f} | {ours_place / theirs_place:.1f} "
-              f"| {ours_lqr:.4f} | {theirs_lqr:.4f} | {ours_lqr / theirs_lqr:.1f} | {tune} |")
+        print(row(n))
+
+
+def row(n: int) -> str:
+    """One table row: the timings at `n` states."""
+    lin = chain(n)
+    poles = -np.linspace(1.0, 3.0, n)
+    Q, R = np.eye(n), np.eye(1)
+    ours_place = best(lambda: bs.place(lin, poles))
+    theirs_place = best(lambda: control.place(lin.A, lin.B, poles))
+    ours_lqr = best(lambda: bs.lqr(lin, Q, R))
+    theirs_lqr = best(lambda: control.lqr(lin.A, lin.B, Q, R))
+    rates = np.linspace(1.0, 10.0, n)
+    modal = bs.LinearSystem(np.diag(-rates), np.ones((n, 1)), rates[None, :] / n, [[0.0]])
+    plant = control.ss(modal.A, modal.B, modal.C, modal.D)
+    loop = control.feedback(control.tf([2.0, 1.0], [1.0, 0.0]) * plant, 1)
+    t = np.linspace(0, 10, 2001)
+    one_step = best(lambda: control.step_response(loop, t))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ours_tune = best(lambda: bs.tune_pid(modal, settling_time=4.0, overshoot=10.0,
+                                                 settling_threshold=0.1), repeat=1)
+        tune = f"{ours_tune:.2f} | {one_step:.4f} | {ours_tune / one_step:.0f}"
+    except bs.ModelError as error:
+        tune = f"fails: {str(error)[:40]} | {one_step:.4f} | -"
+    return (f"| {n} | {ours_place:.4f} | {theirs_place:.4f} | "
+            f"{ours_place / theirs_place:.1f} | {ours_lqr:.4f} | {theirs_lqr:.4f} | "
+            f"{ours_lqr / theirs_lqr:.1f} | {tune} |")
 
 
 if __name__ == "__main__":
