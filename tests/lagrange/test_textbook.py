@@ -218,13 +218,6 @@ def test_cartesian_pendulum_by_elimination_stays_on_the_circle():
                                atol=1e-12)
 
 
-def test_multiplier_form_needs_index_reduction():
-    X, Y = sp.symbols("x y")
-    with pytest.raises(bs.ModelError, match="index reduction"):
-        lagrangian([X, Y], T=m * (sp.Symbol("x_dot") ** 2 + sp.Symbol("y_dot") ** 2) / 2,
-                   V=m * g * Y, constraints=[X**2 + Y**2 - l**2])
-
-
 @pytest.mark.parametrize("n, diagonal", [(1, True), (2, False), (3, False)])
 def test_spring_chains_are_solved_symbolically(n, diagonal):
     xs = sp.symbols(f"x1:{n + 1}")

@@ -9,7 +9,7 @@ with ``xreplace``; ``sympy.solve`` is used only on single equations nonlinear in
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import sympy
 
@@ -291,12 +291,8 @@ def _constraints(eqset: EquationSet, structure: Structure):
                 reached.add(j)
                 frontier.append(j)
     blocks = [b for b in structure.blocks if b.equations[0] in reached]
-    solution, algebraic, _ = _solve_blocks(eqset, structure, blocks)
-    if algebraic:
-        raise ModelError(
-            "storage is constrained through a nonlinear relation that cannot be solved "
-            f"explicitly for {', '.join(v.name for v in algebraic)}"
-        )
+    # unknowns of the block that cannot be solved explicitly stay symbols in the constraint
+    solution, _, _ = _solve_blocks(eqset, structure, blocks)
     constraints = []
     for i in structure.unmatched_equations:
         eq = eqset.equations[i]
@@ -309,8 +305,44 @@ def _substitute_energy(energy: dict, values: dict) -> dict:
             for kind, terms in energy.items()}
 
 
+def _rate(expr: sympy.Expr, eqset: EquationSet, inputs: list, what: str) -> sympy.Expr:
+    """d(expr)/dt through the derivatives the equation set knows (chain rule).
+
+    States and algebraic variables that were states carry their derivative symbols; an input
+    gets a new input ``<name>_dot`` (appended to `inputs`).
+    """
+    unknown = set(eqset.algebraic)
+    rate = expr.diff(eqset.time)
+    for v in sorted(expr.free_symbols, key=lambda s: s.name):
+        if v == eqset.time or v in eqset.params:
+            continue
+        if v in eqset.states or derivative_symbol(v) in unknown:
+            rate += expr.diff(v) * derivative_symbol(v)
+        elif v in eqset.inputs:
+            u_dot = sympy.Symbol(f"{v.name}_dot")
+            if u_dot not in inputs:
+                warnings.warn(f"{what} depends on the input {v}; its derivative enters as the "
+                              f"input {u_dot}", stacklevel=5)
+                inputs.append(u_dot)
+            rate += expr.diff(v) * u_dot
+        elif v in unknown:
+            raise ModelError(
+                f"{what} depends on {v}, whose time derivative the model does not define; "
+                "this structure needs the full Pantelides index reduction"
+            )
+    return rate
+
+
 def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
-    """Replace constrained states by expressions of the others (derivative causality)."""
+    """Index reduction for constraints among the states (derivative causality, rigid links).
+
+    Each constraint ``g = 0`` gets one of its states to determine. When ``g`` can be solved
+    for it explicitly, that state is replaced by the solution everywhere (it becomes a
+    dependent state) and its derivative by the chain rule. Otherwise the state becomes an
+    algebraic variable fixed by ``g = 0`` and its derivative one fixed by ``dg/dt = 0``: the
+    dummy-derivative form, left to the DAE solver. Further rounds (in `reduce`) handle the
+    constraints the differentiated ones impose in turn (index 3 of mechanical constraints).
+    """
     constraints = _constraints(eqset, structure)
     states = set(eqset.states)
     chosen: list[sympy.Symbol] = []
@@ -329,49 +361,40 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     exprs = [g for _, g in constraints]
     values = _solve_linear(exprs, chosen, "the storage constraints")
     if values is None:
-        solutions = sympy.solve(exprs, chosen, dict=True)
-        if len(solutions) != 1:
-            raise ModelError(
-                f"cannot solve the storage constraints {exprs} uniquely for {chosen}"
-            )
-        values = [solutions[0][x] for x in chosen]
-    dependent = dict(zip(chosen, values))
-
-    kept = [x for x in eqset.states if x not in dependent]
+        try:
+            solutions = sympy.solve(exprs, chosen, dict=True)
+        except NotImplementedError:
+            solutions = []
+        values = [solutions[0][x] for x in chosen] if len(solutions) == 1 else None
+    kept = [x for x in eqset.states if x not in chosen]
+    rates = [derivative_symbol(x) for x in chosen]
     inputs = list(eqset.inputs)
     dropped = set(structure.unmatched_equations)
+    dependent = dict(zip(chosen, values)) if values is not None else {}
     equations = [
         Equation(sympy.sympify(eq.lhs).xreplace(dependent),
                  sympy.sympify(eq.rhs).xreplace(dependent), eq.origin, eq.solve_for)
         for i, eq in enumerate(eqset.equations) if i not in dropped
     ]
-    for x, h in dependent.items():
-        rate = sum((h.diff(s) * derivative_symbol(s) for s in kept), sympy.Integer(0))
-        for u in list(inputs):
-            if u in h.free_symbols:
-                u_dot = sympy.Symbol(f"{u.name}_dot")
-                warnings.warn(
-                    f"{x} depends on the input {u}; its derivative enters as the input {u_dot}",
-                    stacklevel=4,
-                )
-                inputs.append(u_dot)
-                rate += h.diff(u) * u_dot
-        rate += h.diff(eqset.time)
+    algebraic = list(eqset.algebraic) + rates + ([] if dependent else chosen)
+    widened = replace(eqset, states=kept, algebraic=algebraic)
+    for k, x in enumerate(chosen):
         origin = eqset.origins.get(x, x.name)
-        equations.append(Equation(derivative_symbol(x), rate, f"{origin} (constraint rate)",
-                                  derivative_symbol(x)))
-    reduced = EquationSet(
-        states=kept,
-        algebraic=list(eqset.algebraic) + [derivative_symbol(x) for x in dependent],
+        if dependent:
+            rate = _rate(dependent[x], widened, inputs, str(x))
+            equations.append(Equation(rates[k], rate, f"{origin} (constraint rate)", rates[k]))
+        else:
+            eq, g = constraints[k]
+            equations.append(Equation(g, 0, f"{eq.origin} (constraint)", x))
+            equations.append(Equation(_rate(g, widened, inputs, str(x)), 0,
+                                      f"{eq.origin} (differentiated constraint)", rates[k]))
+    reduced = replace(
+        widened,
         equations=equations,
         inputs=inputs,
-        params=eqset.params,
         outputs={y: sympy.sympify(e).xreplace(dependent) for y, e in eqset.outputs.items()},
         energy=_substitute_energy(eqset.energy, dependent),
-        prefer_dependent=[x for x in eqset.prefer_dependent if x not in dependent],
-        origins=eqset.origins,
-        names=eqset.names,
-        time=eqset.time,
+        prefer_dependent=[x for x in eqset.prefer_dependent if x not in chosen],
     )
     return reduced, dependent
 

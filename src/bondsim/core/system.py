@@ -209,7 +209,7 @@ class System:
         for y, gy in zip(self.outputs, self.g):
             lines.append(f"  {y.name} = {sympy.sstr(gy)}")
         if self.dependent:
-            lines.append("  dependent storage (derivative causality):")
+            lines.append("  dependent states (fixed by constraints, e.g. derivative causality):")
             for x, h in self.dependent.items():
                 lines.append(f"    {x.name} = {sympy.sstr(h)}")
         return "\n".join(lines)

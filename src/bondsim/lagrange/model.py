@@ -125,8 +125,9 @@ class LagrangianModel:
         Holonomic constraints eliminated by the user's independent coordinates: a dependent
         coordinate -> its expression of the independent ones, e.g. ``{"x": l*sin(theta),
         "y": -l*cos(theta)}``; energies and forces may then be written in ``x``, ``y``,
-        ``x_dot``, ``y_dot``. Implicit constraints ``g(q) = 0`` kept with Lagrange multipliers
-        need index reduction and are refused with a ModelError.
+        ``x_dot``, ``y_dot``. A list of expressions ``g(q)`` instead keeps the constraints
+        ``g(q) = 0`` with Lagrange multipliers ``lambda_k``; the shared structural engine
+        reduces the index (the System is then a DAE for IDA).
     name : str, optional
 
     Raises
@@ -165,15 +166,14 @@ class LagrangianModel:
         constraints: Any = None,
         name: str | None = None,
     ):
+        implicit: list = []
         if constraints is not None and not isinstance(constraints, Mapping):
-            raise ModelError(
-                "holonomic constraints kept with Lagrange multipliers give an index-3 DAE, "
-                "which needs index reduction (Pantelides) that the structural engine does not "
-                "have yet; eliminate the constraints instead: choose independent coordinates "
-                "and pass constraints={dependent coordinate: its expression of them}, "
-                "e.g. {'x': l*sin(theta), 'y': -l*cos(theta)}"
-            )
+            implicit = list(constraints) if isinstance(constraints, (list, tuple)) \
+                else [constraints]
+            constraints = None
         self._coords = Coordinates(coordinates, dependent=constraints)
+        #: implicit holonomic constraints g(q) = 0, kept with Lagrange multipliers
+        self.implicit_constraints = [self._coords.rewrite(g, "constraint") for g in implicit]
         self.name = name
         self.coordinates: list[sympy.Symbol] = list(self._coords.q)
         self.velocities: list[sympy.Symbol] = list(self._coords.q_dot)
@@ -317,7 +317,7 @@ class LagrangianModel:
     def _params(self, given: Mapping[Any, Any]) -> dict[sympy.Symbol, Any]:
         free = set(self.lagrangian.free_symbols) | self.dissipation.free_symbols
         free |= self.generalized_forces.free_symbols
-        for h in self.constraints.values():
+        for h in [*self.constraints.values(), *self.implicit_constraints]:
             free |= h.free_symbols
         taken = set(self.coordinates) | set(self.velocities) | set(self.inputs) | {t}
         known = {s.name: s for s in free - taken}
@@ -516,6 +516,8 @@ class LagrangianModel:
         """
         if form not in ("auto", "explicit", "mass_matrix"):
             raise ModelError(f"unknown form {form!r}; use 'auto', 'explicit' or 'mass_matrix'")
+        if self.implicit_constraints:
+            return self._constrained_system(outputs, name)
         q, v = self.coordinates, self.velocities
         if form == "explicit":
             accelerations = self._explicit
@@ -534,6 +536,35 @@ class LagrangianModel:
         residuals = list(self.equations_of_motion)
         return System(states=q + v, f=list(v) + list(self.accelerations),
                       algebraic=self.accelerations, residuals=residuals, **common)
+
+    def _constrained_system(self, outputs, name) -> System:
+        """``M q'' = forcing + G^T lambda`` with ``g(q) = 0`` (index 3), reduced by the
+        shared structural engine: constraints differentiated, one coordinate per constraint
+        turned algebraic or eliminated."""
+        from ..core.equations import Equation, EquationSet
+        from ..core.structure import reduce
+        from ..core.symbols import derivative_symbol as d
+
+        q, v = self.coordinates, self.velocities
+        count = len(self.implicit_constraints)
+        multipliers = [sympy.Symbol(f"lambda_{k + 1}") for k in range(count)]
+        G = sympy.Matrix(self.implicit_constraints).jacobian(q)
+        balance = (self.mass_matrix * sympy.Matrix([d(x) for x in v]) - self.forcing
+                   - G.T * sympy.Matrix(multipliers))
+        equations = [Equation(d(x), x_dot, f"velocity of {x}", d(x)) for x, x_dot in zip(q, v)]
+        equations += [Equation(row, 0, f"Lagrange equation of {x}") for x, row in zip(q, balance)]
+        equations += [Equation(g, 0, f"constraint {k + 1}: {g} = 0")
+                      for k, g in enumerate(self.implicit_constraints)]
+        g, output_names = self._outputs(outputs)
+        params = dict(self.params)
+        known = set(q) | set(v) | set(self.inputs) | set(multipliers) | {t}
+        for eq in equations:
+            for symbol in eq.residual.free_symbols - known - {d(x) for x in q + v}:
+                params.setdefault(symbol, None)
+        eqset = EquationSet(states=q + v, algebraic=multipliers, equations=equations,
+                            inputs=self.inputs, params=params,
+                            outputs=dict(zip(output_names, g)), energy=self.energy)
+        return reduce(eqset, name=name or self.name)
 
     def _dependent(self) -> dict[sympy.Symbol, sympy.Expr]:
         out = {}
