@@ -338,13 +338,22 @@ class System:
         Fz, Gz = _jacobian(self.f, z), _jacobian(self.g, z)
         Rx, Ru, Rz = (_jacobian(self.residuals, v) for v in (self.states, self.inputs, z))
         Rz = sympy.Matrix(Rz).xreplace(point)
-        if Rz.det() == 0:
-            raise ModelError("the residuals are singular in the algebraic variables (index > 1)")
-        Rz_inv = Rz.inv()
-        A = sympy.Matrix(A) - sympy.Matrix(Fz) * Rz_inv * sympy.Matrix(Rx)
-        B = sympy.Matrix(B) - sympy.Matrix(Fz) * Rz_inv * sympy.Matrix(Ru)
-        C = sympy.Matrix(C) - sympy.Matrix(Gz) * Rz_inv * sympy.Matrix(Rx)
-        D = sympy.Matrix(D) - sympy.Matrix(Gz) * Rz_inv * sympy.Matrix(Ru)
+        n = len(self.states)
+        # one LU solve for both right-hand sides; no explicit inverse or determinant
+        rhs = sympy.Matrix.hstack(sympy.Matrix(Rx), sympy.Matrix(Ru)).xreplace(point)
+        try:
+            X = Rz.LUsolve(rhs)
+        except (ValueError, ZeroDivisionError, NotImplementedError):
+            raise ModelError(
+                "the residuals are singular in the algebraic variables at the operating point "
+                "(index > 1)"
+            ) from None
+        Xx, Xu = X[:, :n], X[:, n:]
+        Fz, Gz = sympy.Matrix(Fz).xreplace(point), sympy.Matrix(Gz).xreplace(point)
+        A = sympy.Matrix(A) - Fz * Xx
+        B = sympy.Matrix(B) - Fz * Xu
+        C = sympy.Matrix(C) - Gz * Xx
+        D = sympy.Matrix(D) - Gz * Xu
         return A, B, C, D, point
 
     @staticmethod
