@@ -65,7 +65,7 @@ _CONTROL = (
     "Envelope", "gain_schedule",
 )
 _LAZY = (dict.fromkeys(_ANALYSIS, "analysis") | dict.fromkeys(_LAGRANGE, "lagrange")
-         | dict.fromkeys(_CONTROL, "control"))
+         | dict.fromkeys(_CONTROL, "control") | {"EquationModel": "components"})
 
 
 def __getattr__(name: str):

@@ -18,7 +18,7 @@ from .errors import BondsimError, ModelError
 from .symbols import derivative_symbol
 from .system import System
 
-__all__ = ["Block", "Structure", "analyze", "reduce"]
+__all__ = ["Block", "Structure", "analyze", "reduce", "reduce_structure"]
 
 
 @dataclass(frozen=True)
@@ -429,6 +429,36 @@ def _underdetermined(eqset: EquationSet, structure: Structure) -> str:
     )
 
 
+def reduce_structure(eqset: EquationSet, structure: Structure | None = None):
+    """Index reduction alone: the equation set and structure with every constraint among the
+    states handled, and the dependent states found.
+
+    Returns
+    -------
+    (EquationSet, Structure, dict)
+        The final equation set, its (perfect) matching and causal order, and the dependent
+        states with their expressions.
+
+    Raises
+    ------
+    ModelError
+        For an over-determined (contradictory) or under-determined model.
+    """
+    dependent: dict = {}
+    for _ in range(len(eqset.states) + 1):
+        structure = structure or analyze(eqset)
+        if not structure.unmatched_equations:
+            break
+        eqset, new = _eliminate_constrained_states(eqset, structure)
+        structure = None
+        dependent = {x: h.xreplace(new) for x, h in dependent.items()} | new
+    else:  # pragma: no cover - each round removes at least one state
+        raise ModelError("constraint elimination did not converge")
+    if structure.unmatched_unknowns:
+        raise ModelError(_underdetermined(eqset, structure))
+    return eqset, structure, dependent
+
+
 def reduce(eqset: EquationSet, name: str | None = None,
            structure: Structure | None = None) -> System:
     """Reduce an equation set to a `System`.
@@ -464,19 +494,7 @@ def reduce(eqset: EquationSet, name: str | None = None,
     >>> sys.f
     Matrix([[F - x]])
     """
-    dependent: dict = {}
-    for _ in range(len(eqset.states) + 1):
-        structure = structure or analyze(eqset)
-        if not structure.unmatched_equations:
-            break
-        eqset, new = _eliminate_constrained_states(eqset, structure)
-        structure = None
-        dependent = {x: h.xreplace(new) for x, h in dependent.items()} | new
-    else:  # pragma: no cover - each round removes at least one state
-        raise ModelError("constraint elimination did not converge")
-    if structure.unmatched_unknowns:
-        raise ModelError(_underdetermined(eqset, structure))
-
+    eqset, structure, dependent = reduce_structure(eqset, structure)
     solution, algebraic, residuals = _solve_blocks(eqset, structure)
     f = [solution.get(derivative_symbol(x), derivative_symbol(x)) for x in eqset.states]
     g = [sympy.sympify(expr).xreplace(solution) for expr in eqset.outputs.values()]

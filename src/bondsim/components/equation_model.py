@@ -1,0 +1,203 @@
+"""`EquationModel`: acausal equations with ``der(x)``, sorted by the shared structural engine.
+
+The user writes equations as the physics gives them; the engine decides which variable each
+one is solved for, finds algebraic loops, and reduces constrained (structurally singular)
+states, as it does for bond graphs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import sympy
+
+from ..core.equations import Equation, EquationSet
+from ..core.errors import ModelError, ParseError
+from ..core.expressions import parse_expression
+from ..core.structure import analyze, reduce, reduce_structure
+from ..core.symbols import derivative_symbol, t
+from ..core.system import System
+
+__all__ = ["EquationModel", "Sorting"]
+
+
+@dataclass(frozen=True)
+class Sorting:
+    """The causal order the engine found, in the textbook's bracket notation.
+
+    Attributes
+    ----------
+    assignments : tuple of (str, str, str)
+        Equation text, the variable it is solved for, and the block it belongs to
+        (``""`` or ``"loop k"``), in causal order.
+    loops : tuple of tuple of str
+        The variables of each algebraic loop.
+    constrained : tuple of str
+        Equations left over with the states known: constraints the engine differentiates.
+    order : int
+        The true model order (states of the reduced System).
+    system : System
+    """
+
+    assignments: tuple[tuple[str, str, str], ...]
+    loops: tuple[tuple[str, ...], ...]
+    constrained: tuple[str, ...]
+    order: int
+    system: System
+
+    def __str__(self) -> str:
+        lines = ["Causal order ([v] marks the variable an equation is solved for)"]
+        for text, variable, block in self.assignments:
+            lines.append(f"  [{variable}]  {text}" + (f"    ({block})" if block else ""))
+        for k, loop in enumerate(self.loops, start=1):
+            lines.append(f"  algebraic loop {k}: {', '.join(loop)}")
+        lines += [f"  constraint among states, differentiated: {c}" for c in self.constrained]
+        dependent = ", ".join(f"{x} = {h}" for x, h in self.system.dependent.items())
+        if dependent:
+            lines.append(f"  dependent states: {dependent}")
+        if self.system.algebraic:
+            lines.append(f"  algebraic variables kept: "
+                         f"{', '.join(z.name for z in self.system.algebraic)}")
+        lines.append(f"  model order: {self.order}")
+        return "\n".join(lines)
+
+
+class EquationModel:
+    """A model written as acausal equations, one a line: ``m*der(v) = F - b*v``.
+
+    Parameters
+    ----------
+    equations : str or sequence of str
+        Equations ``lhs = rhs``; ``der(x)`` is the time derivative of the state ``x``; ``#``
+        starts a comment. Text is parsed safely (no ``eval``).
+    variables : sequence of str, optional
+        The algebraic unknowns (internal forces, flows...). Every name inside ``der()`` is a
+        state; states are ordered as they first appear unless `states` orders them.
+    inputs : sequence of str, optional
+    params : mapping, optional
+        Parameter name -> default. Other names are parameters without default.
+    outputs : mapping, optional
+        Output name -> expression.
+    states : sequence of str, optional
+        The order of the states.
+    name : str, optional
+
+    Examples
+    --------
+    A mass on a spring and damper, with the spring and damper forces as unknowns:
+
+    >>> model = EquationModel('''
+    ...     m*der(v) = F - f_k - f_b
+    ...     der(x) = v
+    ...     f_k = k*x
+    ...     f_b = b*v
+    ... ''', variables=["f_k", "f_b"], inputs=["F"])
+    >>> model.system().f
+    Matrix([
+    [(F - b*v - k*x)/m],
+    [                v]])
+    """
+
+    def __init__(self, equations: str | Sequence[str], variables: Sequence[str] = (),
+                 inputs: Sequence[str] = (), params: Mapping[str, Any] | None = None,
+                 outputs: Mapping[str, Any] | None = None, states: Sequence[str] | None = None,
+                 name: str | None = None):
+        self.name = name
+        lines = equations.splitlines() if isinstance(equations, str) else list(equations)
+        self._texts: list[tuple[int, str]] = []
+        for number, raw in enumerate(lines, start=1):
+            text = raw.split("#", 1)[0].strip()
+            if text:
+                self._texts.append((number, text))
+        if not self._texts:
+            raise ModelError("an EquationModel needs at least one equation")
+        self.variables = [sympy.Symbol(v) for v in variables]
+        self.inputs = [sympy.Symbol(u) for u in inputs]
+        given_params = dict(params or {})
+        found_states: list[sympy.Symbol] = []
+        declared = {s.name for s in [*self.variables, *self.inputs]}
+
+        def der(name: str) -> sympy.Expr:
+            if name in declared:
+                raise KeyError(f"der({name}): {name} is declared as a variable or input, "
+                               "not a state")
+            symbol = sympy.Symbol(name)
+            if symbol not in found_states:
+                found_states.append(symbol)
+            return derivative_symbol(symbol)
+
+        self.equations: list[Equation] = []
+        for number, text in self._texts:
+            sides = text.split("=")
+            if len(sides) != 2 or not sides[0].strip() or not sides[1].strip():
+                raise ParseError(f"expected one 'lhs = rhs', got {text!r}", line=number)
+            try:
+                lhs, rhs = (parse_expression(side, None, references={"der": der})
+                            for side in sides)
+            except ParseError as error:
+                raise ParseError(f"{error.message} in {text!r}", line=number) from None
+            self.equations.append(Equation(lhs, rhs, f"line {number}: {text}"))
+        if states is not None:
+            order = [sympy.Symbol(x) for x in states]
+            if set(order) != set(found_states):
+                raise ModelError(f"states= {states} must list exactly the names inside der(): "
+                                 f"{', '.join(s.name for s in found_states)}")
+            found_states = order
+        self.states = found_states
+        taken = {*self.states, *self.variables, *self.inputs, t}
+        taken |= {derivative_symbol(x) for x in self.states}
+        free = set().union(*(eq.residual.free_symbols for eq in self.equations))
+        self.params = {s: None for s in sorted(free - taken, key=lambda s: s.name)}
+        names = {s.name: s for s in self.params}
+        for key, value in given_params.items():
+            if key not in names:
+                raise ModelError(f"unknown parameter {key!r}; the equations use "
+                                 f"{', '.join(names) or 'none'}")
+            self.params[names[key]] = value
+        known = {s.name: s for s in [*self.states, *self.variables, *self.inputs,
+                                     *self.params, t]}
+        self.outputs = {sympy.Symbol(k): parse_expression(v, known) if isinstance(v, str)
+                        else sympy.sympify(v) for k, v in (outputs or {}).items()}
+
+    def equation_set(self) -> EquationSet:
+        """The flat equation set handed to the structural engine."""
+        return EquationSet(states=list(self.states), algebraic=list(self.variables),
+                           equations=list(self.equations), inputs=list(self.inputs),
+                           params=dict(self.params), outputs=dict(self.outputs))
+
+    def system(self) -> System:
+        """The reduced model as a `System` (raises naming equations and variables when the
+        model is structurally singular)."""
+        return reduce(self.equation_set(), name=self.name)
+
+    def sorting(self) -> Sorting:
+        """The causal order, the algebraic loops, the constraints and the true model order.
+
+        Examples
+        --------
+        >>> model = EquationModel("der(x) = -a*x + y\\ny = 2*x", variables=["y"])
+        >>> print(model.sorting())  # doctest: +ELLIPSIS
+        Causal order ([v] marks the variable an equation is solved for)
+          [y]  y = 2*x
+          [dx/dt]  der(x) = -a*x + y
+          model order: 1
+        """
+        first = analyze(self.equation_set())
+        constrained = tuple(eq.origin.split(": ", 1)[1] for eq in
+                            (self.equations[i] for i in first.unmatched_equations))
+        eqset, structure, _ = reduce_structure(self.equation_set(), first)
+        assignments, loops = [], []
+        for block in structure.blocks:
+            label = ""
+            if block.is_loop:
+                loops.append(tuple(v.name for v in block.unknowns))
+                label = f"loop {len(loops)}"
+            for i in block.equations:
+                origin = eqset.equations[i].origin
+                text = origin.split(": ", 1)[1] if origin.startswith("line ") else origin
+                assignments.append((text, structure.matching[i].name, label))
+        system = reduce(self.equation_set(), name=self.name, structure=first)
+        return Sorting(tuple(assignments), tuple(loops), constrained, len(system.states),
+                       system)

@@ -1,0 +1,85 @@
+"""EquationModel: acausal equations sorted, reduced and simulated by the shared engine."""
+
+import numpy as np
+import pytest
+import sympy as sp
+from scipy.integrate import solve_ivp
+
+import bondsim as bs
+from bondsim.components import EquationModel
+
+RACK_AND_PINION = """
+    J2*der(w) = T - r*Fc - B1*w        # pinion
+    m*der(v) = Fc - B3*v - k2*x        # rack on a spring
+    der(theta) = w
+    der(x) = v
+    x = r*theta                        # rolling without slip: a constraint among states
+"""
+
+
+def test_rack_and_pinion_structural_singularity_is_reduced_to_order_two():
+    """Apparent inertia J2 + m r^2, friction B1 + B3 r^2, stiffness k2 r^2 (by hand)."""
+    sorting = EquationModel(RACK_AND_PINION, variables=["Fc"], inputs=["T"]).sorting()
+    J2, m, r, B1, B3, k2, T, w, theta = sp.symbols("J2 m r B1 B3 k2 T w theta")
+    system = sorting.system
+    assert sorting.order == 2 and system.states == [w, theta]
+    expected = (T - (B1 + B3 * r**2) * w - k2 * r**2 * theta) / (J2 + m * r**2)
+    assert sp.simplify(system.f[0] - expected) == 0
+    assert system.dependent == {sp.Symbol("x"): r * theta, sp.Symbol("v"): r * w}
+    assert sorting.constrained == ("x = r*theta",)
+    assert "model order: 2" in str(sorting)
+
+
+def test_each_equation_is_solved_for_its_textbook_variable():
+    model = EquationModel("""
+        m*der(v) = F - f_k - f_b
+        der(x) = v
+        f_k = k*x
+        f_b = b*v
+    """, variables=["f_k", "f_b"], inputs=["F"])
+    solved = {text: variable for text, variable, _ in model.sorting().assignments}
+    assert solved == {"f_k = k*x": "f_k", "f_b = b*v": "f_b",
+                      "m*der(v) = F - f_k - f_b": "dv/dt", "der(x) = v": "dx/dt"}
+
+
+def test_linear_algebraic_loop_is_reported_and_solved():
+    model = EquationModel("der(x) = y - x\ny = u - k*z\nz = y/2", variables=["y", "z"],
+                          inputs=["u"])
+    sorting = model.sorting()
+    assert sorting.loops == (("y", "z"),) or sorting.loops == (("z", "y"),)
+    k, u, x = sp.symbols("k u x")
+    assert sp.simplify(sorting.system.f[0] - (u / (1 + k / 2) - x)) == 0
+
+
+def test_cartesian_pendulum_index_three_matches_the_angle_model():
+    model = EquationModel("""
+        der(x) = vx
+        der(y) = vy
+        m*der(vx) = -lam*x
+        m*der(vy) = -lam*y - m*g
+        x**2 + y**2 = l**2
+    """, variables=["lam"], params={"m": 1.0, "g": 9.81, "l": 1.0})
+    system = model.system()
+    assert len(system.states) == 2 and system.is_dae
+    theta0 = 0.3
+    res = system.simulate(np.linspace(0, 3, 301), x0={"x": np.sin(theta0)},
+                          z0={"y": -np.cos(theta0)}, rtol=1e-10, atol=1e-12)
+    ref = solve_ivp(lambda t, s: [s[1], -9.81 * np.sin(s[0])], (0, 3), [theta0, 0.0],
+                    t_eval=res.t, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(res["x"], np.sin(ref.y[0]), atol=1e-7)
+
+
+@pytest.mark.parametrize(
+    ("text", "kwargs", "error", "match"),
+    [
+        ("der(x) = a + b", {"variables": ["a", "b"]}, bs.ModelError, "structurally singular"),
+        ("der(x) = -x\n\nder(y) = = 2", {}, bs.ParseError, "line 3"),
+        ("der(x) = foo(x)", {}, bs.ParseError, "unknown function 'foo'"),
+        ("der(x) = -k*x", {"params": {"q": 1}}, bs.ModelError, "unknown parameter 'q'"),
+        ("der(a) = 1", {"variables": ["a"]}, bs.ParseError, "declared as a variable"),
+        ("der(x) = __import__('os').system('x')", {}, bs.ParseError, "line 1"),
+    ],
+)
+def test_bad_models_name_the_line_or_the_variables(text, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        EquationModel(text, **kwargs).system()
