@@ -339,10 +339,11 @@ class System:
         Rx, Ru, Rz = (_jacobian(self.residuals, v) for v in (self.states, self.inputs, z))
         Rz = sympy.Matrix(Rz).xreplace(point)
         n = len(self.states)
-        # one LU solve for both right-hand sides; no explicit inverse or determinant
+        # an inverse by elimination: far cheaper than a determinant check, and LU solves
+        # swell the expressions
         rhs = sympy.Matrix.hstack(sympy.Matrix(Rx), sympy.Matrix(Ru)).xreplace(point)
         try:
-            X = Rz.LUsolve(rhs)
+            X = Rz.inv() * rhs
         except (ValueError, ZeroDivisionError, NotImplementedError):
             raise ModelError(
                 "the residuals are singular in the algebraic variables at the operating point "
