@@ -78,6 +78,37 @@ def test_hamiltonian_mass_matrix_form_keeps_velocities_algebraic():
     assert sys.residuals == sp.Matrix([m * x_dot - sp.Symbol("p_x")])
 
 
-def test_to_hamiltonian_needs_the_model_not_the_system():
-    with pytest.raises(bs.ModelError, match="LagrangianModel"):
-        to_hamiltonian(msd().system())
+def test_to_hamiltonian_of_a_system_without_kinetic_energy_is_an_error():
+    x = sp.Symbol("x")
+    with pytest.raises(bs.ModelError, match="Lagrangian System"):
+        to_hamiltonian(bs.System([x], [-x]))
+    rc = bs.BondGraph.from_text("Se:E -> 1:a\n1:a -> R:R1\n1:a -> C:C1").state_equations()
+    with pytest.raises(bs.ModelError, match="Lagrangian System"):
+        rc.to_hamiltonian()
+
+
+def test_system_to_hamiltonian_is_the_canonical_change_of_state():
+    """Damped, forced oscillator: q' = p/m, p' = F - k q - b p/m (by hand)."""
+    x, m, k, b, F = sp.symbols("x m k b F")
+    sys = bs.lagrangian([x], T=m * sp.Symbol("x_dot") ** 2 / 2, V=k * x**2 / 2,
+                        dissipation=b * sp.Symbol("x_dot") ** 2 / 2, forces={x: F},
+                        inputs=["F"])
+    canonical = sys.to_hamiltonian()
+    p = sp.Symbol("p_x")
+    assert canonical.states == [x, p]
+    assert sp.simplify(canonical.f[0] - p / m) == 0
+    assert sp.simplify(canonical.f[1] - (F - k * x - b * p / m)) == 0
+
+
+def test_system_to_hamiltonian_of_the_double_pendulum_matches_hamiltons_equations():
+    """Both routes, the System's change of state and H(q, p), give the same equations."""
+    q1, q2, m, l, g = sp.symbols("q1 q2 m l g")
+    v1, v2 = sp.symbols("q1_dot q2_dot")
+    T = m * l**2 * (v1**2 + v2**2 / 2 + v1 * v2 * sp.cos(q1 - q2))
+    V = -m * g * l * (2 * sp.cos(q1) + sp.cos(q2))
+    canonical = bs.lagrangian([q1, q2], T=T, V=V).to_hamiltonian()
+    direct = bs.hamiltonian([q1, q2], T=T, V=V)
+    point = {q1: 0.3, q2: -0.2, sp.Symbol("p_q1"): 0.7, sp.Symbol("p_q2"): -0.4, m: 1.3,
+             l: 0.8, g: 9.81}
+    for a, c in zip(canonical.f, direct.f):
+        assert float(a.xreplace(point)) == pytest.approx(float(c.xreplace(point)), rel=1e-10)

@@ -214,6 +214,24 @@ class System:
                 lines.append(f"    {x.name} = {sympy.sstr(h)}")
         return "\n".join(lines)
 
+    def to_hamiltonian(self) -> System:
+        """This Lagrangian model in canonical coordinates ``[q..., p_q...]``, ``p = dT/dq_dot``.
+
+        Needs a System from `bondsim.lagrangian` (it carries its kinetic energy); see
+        `bondsim.lagrange.to_hamiltonian`.
+
+        Examples
+        --------
+        >>> import bondsim as bs
+        >>> x, m, k = sympy.symbols("x m k")
+        >>> sys = bs.lagrangian([x], T=m * sympy.Symbol("x_dot")**2 / 2, V=k * x**2 / 2)
+        >>> sys.to_hamiltonian().f.T
+        Matrix([[p_x/m, -k*x]])
+        """
+        from ..lagrange.hamilton import to_hamiltonian  # the canonical change of state
+
+        return to_hamiltonian(self)
+
     def linearize(
         self,
         x0: Mapping[Any, Any] | Sequence[Any] | None = None,

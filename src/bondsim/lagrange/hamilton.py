@@ -250,8 +250,8 @@ class HamiltonianModel:
 def to_hamiltonian(model: LagrangianModel) -> HamiltonianModel:
     """The canonical (Hamiltonian) form of a `LagrangianModel`.
 
-    A `System` does not keep the Lagrangian it came from, so this takes the model; build it
-    with `LagrangianModel` (same arguments as `lagrangian`).
+    Given a `System` from `lagrangian` (states ``[q..., q_dot...]`` and its kinetic energy),
+    returns that System in canonical coordinates ``[q..., p_q...]`` instead.
 
     Examples
     --------
@@ -260,11 +260,41 @@ def to_hamiltonian(model: LagrangianModel) -> HamiltonianModel:
     p_x**2/(2*m)
     """
     if isinstance(model, System):
-        raise ModelError(
-            "a System does not keep its Lagrangian; build the model with "
-            "bondsim.lagrange.LagrangianModel(...) and call to_hamiltonian on it"
-        )
+        return _canonical_system(model)
     return HamiltonianModel(model)
+
+
+def _canonical_system(system: System) -> System:
+    """A Lagrangian System (states ``[q..., q_dot...]``, kinetic energy ``T`` in its energy
+    terms) in canonical coordinates ``[q..., p_q...]``, by the change of state
+    ``p = dT/dq_dot``: ``dp/dt`` follows from the System's own equations by the chain rule, so
+    forces, damping and inputs carry over exactly."""
+    stored = (system.energy or {}).get("stored", {})
+    n = len(system.states) // 2
+    q, v = system.states[:n], system.states[n:]
+    if "T" not in stored or len(system.states) != 2 * n or any(
+            system.f[i] != v[i] for i in range(n)):
+        raise ModelError(
+            "to_hamiltonian needs a Lagrangian System: states [q..., q_dot...] with "
+            "dq/dt = q_dot and its kinetic energy T (as bondsim.lagrangian makes)"
+        )
+    if system.is_dae:
+        raise ModelError("to_hamiltonian needs the explicit form; use form='explicit'")
+    momenta = [sympy.Symbol(f"p_{x.name}") for x in q]
+    P = sympy.Matrix([stored["T"].diff(x) for x in v])  # linear in q_dot
+    M = P.jacobian(v)
+    velocities = M.LUsolve(sympy.Matrix(momenta) - P.xreplace({x: 0 for x in v}))
+    back = {x: sympy.cancel(e) for x, e in zip(v, velocities)}
+    f_q = sympy.Matrix(system.f[n:])
+    rates = P.jacobian(q) * sympy.Matrix(v) + M * f_q
+    f = [back[x] for x in v] + [sympy.cancel(e.xreplace(back)) for e in rates]
+    energy = {kind: {k: sympy.sympify(e).xreplace(back) for k, e in terms.items()}
+              for kind, terms in system.energy.items()}
+    return System(states=[*q, *momenta], f=f, inputs=system.inputs, outputs=system.outputs,
+                  g=[e.xreplace(back) for e in system.g], params=system.params,
+                  dependent={x: sympy.sympify(h).xreplace(back)
+                             for x, h in system.dependent.items()},
+                  energy=energy, name=system.name)
 
 
 def hamiltonian(
