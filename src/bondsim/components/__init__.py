@@ -3,3 +3,18 @@
 from .equation_model import EquationModel, Sorting
 
 __all__ = ["EquationModel", "Sorting"]
+
+from . import library  # noqa: E402
+from .component import Component, Model, connect  # noqa: E402
+from .connectors import (  # noqa: E402
+    ELECTRICAL,
+    HYDRAULIC,
+    ROTATIONAL,
+    THERMAL,
+    TRANSLATIONAL,
+    ConnectorType,
+    Port,
+)
+
+__all__ += ["Component", "Model", "connect", "ConnectorType", "Port", "TRANSLATIONAL",
+            "ROTATIONAL", "ELECTRICAL", "HYDRAULIC", "THERMAL", "library"]

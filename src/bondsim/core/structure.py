@@ -333,6 +333,70 @@ def _rate(expr: sympy.Expr, eqset: EquationSet, inputs: list, what: str) -> symp
     return rate
 
 
+def _candidates(g: sympy.Expr, eqset: EquationSet, taken: list) -> list[sympy.Symbol]:
+    """States `g` could determine, the preferred (derivative-causality) first, then the
+    latest added."""
+    involved = g.free_symbols & set(eqset.states)
+    order = [x for x in eqset.prefer_dependent if x in involved]
+    order += [x for x in reversed(eqset.states) if x in involved and x not in order]
+    return [x for x in order if x not in taken]
+
+
+def _contradiction(eq: Equation, g: sympy.Expr) -> ModelError:
+    return ModelError(
+        f"the equations of {eq.origin} over-determine the model: {g} = 0 must hold whatever "
+        "the states are (conflicting sources or constraints)"
+    )
+
+
+def _solve_sequentially(constraints, eqset: EquationSet):
+    """Solve the constraints one after the other, each for a state it is linear in, with the
+    earlier solutions substituted (so chains such as s1 = s2, s2 = s0 find a state for
+    each); constraints that become identities are redundant and dropped. Returns
+    (states, values), or (None, None) when some constraint is not linear in any free state.
+    """
+    solved: dict = {}
+    for eq, g in constraints:
+        g = sympy.expand(g.xreplace(solved))
+        if g == 0:
+            continue  # implied by the others: a redundant constraint (a closed kinematic loop)
+        candidates = _candidates(g, eqset, list(solved))
+        if not candidates:
+            if not g.free_symbols & set(eqset.states):
+                raise _contradiction(eq, g)
+            return None, None
+        for x in candidates:
+            slope = g.diff(x)
+            if slope != 0 and x not in slope.free_symbols:
+                value = -g.xreplace({x: 0}) / slope
+                solved = {k: v.xreplace({x: value}) for k, v in solved.items()} | {x: value}
+                break
+        else:
+            return None, None
+    return list(solved), [_tidy(v) for v in solved.values()]
+
+
+def _choose_states(constraints, eqset: EquationSet, states: set) -> list[sympy.Symbol]:
+    chosen: list[sympy.Symbol] = []
+    for eq, g in constraints:
+        if not g.free_symbols & states:
+            raise _contradiction(eq, g)
+        candidates = _candidates(g, eqset, chosen)
+        if not candidates:
+            raise ModelError(f"no state left to eliminate for the constraint {g} = 0")
+        chosen.append(candidates[0])
+    return chosen
+
+
+def _solve_jointly(exprs: list, chosen: list):
+    """Nonlinear constraints: one explicit solution, or None (dummy-derivative form)."""
+    try:
+        solutions = sympy.solve(exprs, chosen, dict=True)
+    except NotImplementedError:
+        solutions = []
+    return [solutions[0][x] for x in chosen] if len(solutions) == 1 else None
+
+
 def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     """Index reduction for constraints among the states (derivative causality, rigid links).
 
@@ -345,28 +409,12 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     """
     constraints = _constraints(eqset, structure)
     states = set(eqset.states)
-    chosen: list[sympy.Symbol] = []
-    for eq, g in constraints:
-        involved = g.free_symbols & states
-        if not involved:
-            raise ModelError(
-                f"the equations of {eq.origin} over-determine the model: {g} = 0 must hold "
-                "whatever the states are (conflicting sources or constraints)"
-            )
-        candidates = [x for x in eqset.prefer_dependent if x in involved and x not in chosen]
-        candidates += [x for x in reversed(eqset.states) if x in involved and x not in chosen]
-        if not candidates:
-            raise ModelError(f"no state left to eliminate for the constraint {g} = 0")
-        chosen.append(candidates[0])
-    exprs = [g for _, g in constraints]
-    values = _solve_linear(exprs, chosen, "the storage constraints")
+    chosen, values = _solve_sequentially(constraints, eqset)
     if values is None:
-        try:
-            solutions = sympy.solve(exprs, chosen, dict=True)
-        except NotImplementedError:
-            solutions = []
-        values = [solutions[0][x] for x in chosen] if len(solutions) == 1 else None
+        chosen = _choose_states(constraints, eqset, states)
+        values = _solve_jointly([g for _, g in constraints], chosen)
     kept = [x for x in eqset.states if x not in chosen]
+
     rates = [derivative_symbol(x) for x in chosen]
     inputs = list(eqset.inputs)
     dropped = set(structure.unmatched_equations)

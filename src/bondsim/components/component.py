@@ -1,0 +1,389 @@
+"""Components with ports, and `Model`: components connected and flattened into one equation set.
+
+A component writes its own equations in local names (``s``, ``v``, ``flange_a_f``); flattening
+prefixes them with the component's path (``mass1_v``, ``motor_Ra_i``), adds the connection
+equations (equal across variables, through variables summing to zero at every connection set)
+and hands the result to the shared structural engine.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any, ClassVar
+
+import sympy
+
+from ..core.equations import Equation, EquationSet
+from ..core.errors import ModelError, ParseError
+from ..core.expressions import parse_expression
+from ..core.structure import analyze, reduce, reduce_structure
+from ..core.symbols import derivative_symbol, t
+from ..core.system import System
+from .connectors import ConnectorType, Port, check_compatible
+from .equation_model import Sorting
+
+__all__ = ["Component", "Model", "connect"]
+
+
+def _check_name(name: Any, what: str) -> str:
+    if not isinstance(name, str) or not name.isidentifier() or name.startswith("_"):
+        raise ModelError(f"{what} name {name!r} must be an identifier (letters, digits, _) "
+                         "not starting with '_'")
+    return name
+
+
+class Component:
+    """A named model part with ports, parameters and its own acausal equations.
+
+    Subclasses list their `parameters` (name -> default; a default of ``None`` has no value)
+    and `signals` (parameters that become an input named after the component when not given),
+    and write `build`, which declares ports and variables and adds equations.
+
+    Parameters
+    ----------
+    name : str
+        An identifier; flattened variables are ``<name>_<variable>``.
+    **values
+        Parameter values: a number (the default of the parameter ``<name>_<parameter>``), a
+        sympy expression or expression text (used as is, e.g. ``R="R_a"``), or ``None``.
+
+    Examples
+    --------
+    A user-defined component, a linear spring written as text:
+
+    >>> from bondsim.components import TRANSLATIONAL
+    >>> class MySpring(Component):
+    ...     parameters = {"c": 1.0}
+    ...     def build(self):
+    ...         self.add_port("flange_a", TRANSLATIONAL)
+    ...         self.add_port("flange_b", TRANSLATIONAL)
+    ...         self.variable("f")
+    ...         self.equation("f = c*(flange_b_s - flange_a_s)")
+    ...         self.equation("flange_b_f = f")
+    ...         self.equation("flange_a_f = -f")
+    >>> print(MySpring("k1", c=200).equations[0])
+    f = c*(-flange_a_s + flange_b_s)
+    """
+
+    parameters: ClassVar[dict[str, Any]] = {}
+    signals: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, name: str, **values: Any):
+        self.name = _check_name(name, type(self).__name__)
+        unknown = sorted(set(values) - set(self.parameters))
+        if unknown:
+            raise ModelError(f"{type(self).__name__} {name!r}: unknown parameter(s) "
+                             f"{', '.join(unknown)}; it has {', '.join(self.parameters) or 'none'}")
+        self.values = {k: values.get(k, default) for k, default in self.parameters.items()}
+        self.ports: dict[str, Port] = {}
+        self.states: list[sympy.Symbol] = []
+        self.variables: list[sympy.Symbol] = []
+        self.avoid: list[sympy.Symbol] = []
+        self.equations: list[Equation] = []
+        self.build()
+
+    def build(self) -> None:
+        """Declare ports and variables and add the equations (subclasses)."""
+        raise NotImplementedError
+
+    # --- what build() uses ------------------------------------------------------------------
+
+    def add_port(self, name: str, kind: ConnectorType) -> Port:
+        """Declare a port; its variables become unknowns of the component."""
+        port = Port(self, _check_name(name, "port"), kind)
+        self.ports[name] = port
+        self.variables += [port.across, port.through]
+        return port
+
+    def state(self, name: str, avoid: bool = False) -> sympy.Symbol:
+        """Declare a state; ``avoid=True`` eliminates it first when states are constrained
+        (a damper's relative position, Modelica's ``stateSelect=avoid``)."""
+        symbol = sympy.Symbol(_check_name(name, "state"))
+        self.states.append(symbol)
+        if avoid:
+            self.avoid.append(symbol)
+        return symbol
+
+    def variable(self, name: str) -> sympy.Symbol:
+        """Declare an algebraic unknown."""
+        symbol = sympy.Symbol(_check_name(name, "variable"))
+        self.variables.append(symbol)
+        return symbol
+
+    def param(self, name: str) -> sympy.Symbol:
+        """The local symbol of a parameter (its value is put in when flattening)."""
+        if name not in self.parameters:
+            raise ModelError(f"{type(self).__name__} has no parameter {name!r}")
+        return sympy.Symbol(name)
+
+    @staticmethod
+    def der(x: sympy.Symbol) -> sympy.Symbol:
+        """The time derivative of the state `x`."""
+        return derivative_symbol(x)
+
+    def equation(self, lhs: Any, rhs: Any = 0) -> None:
+        """Add ``lhs = rhs`` (sympy), or one equation as text ``"m*der(v) = f"``."""
+        if isinstance(lhs, str):
+            names = {s.name: s for s in [*self.states, *self.variables]}
+            names |= {p: sympy.Symbol(p) for p in self.parameters} | {"t": t}
+
+            def der(name: str) -> sympy.Symbol:
+                if sympy.Symbol(name) not in self.states:
+                    raise KeyError(f"der({name}): {name} is not a state of {self.name}")
+                return derivative_symbol(sympy.Symbol(name))
+
+            sides = lhs.split("=")
+            if len(sides) != 2:
+                raise ParseError(f"{self.name}: expected one 'lhs = rhs', got {lhs!r}")
+            lhs, rhs = (parse_expression(side, names, references={"der": der}) for side in sides)
+        self.equations.append(Equation(sympy.sympify(lhs), sympy.sympify(rhs), self.name))
+
+    def __getattr__(self, item: str) -> Port:
+        ports = self.__dict__.get("ports")
+        if ports is None or item.startswith("__"):
+            raise AttributeError(item)
+        if item in ports:
+            return ports[item]
+        raise AttributeError(f"{type(self).__name__} {self.name!r} has no port {item!r}; its "
+                             f"ports are {', '.join(ports) or 'none'}")
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r})"
+
+    # --- flattening ---------------------------------------------------------------------------
+
+    def _flatten(self, path: str, out: _Flat) -> None:
+        names: dict[sympy.Symbol, Any] = {}
+        for symbol in [*self.states, *self.variables]:
+            names[symbol] = out.symbol(f"{path}_{symbol.name}", f"{path}: {symbol.name}")
+        for x in self.states:
+            names[derivative_symbol(x)] = derivative_symbol(names[x])
+            out.eqset.states.append(names[x])
+        out.eqset.prefer_dependent += [names[x] for x in self.avoid]
+        out.eqset.algebraic += [names[v] for v in self.variables]
+        for port in self.ports.values():
+            out.ports[port] = (names[port.across], names[port.through], f"{path}.{port.name}")
+        for key, value in self.values.items():
+            local = sympy.Symbol(key)
+            if value is None and key in self.signals:
+                names[local] = out.symbol(path, f"{path}: input {key}")
+                out.eqset.inputs.append(names[local])
+            elif value is None or isinstance(value, (int, float, sympy.Number)):
+                names[local] = out.symbol(f"{path}_{key}", f"{path}: parameter {key}")
+                out.eqset.params[names[local]] = value
+            elif isinstance(value, str):
+                names[local] = parse_expression(value)
+            else:
+                names[local] = sympy.sympify(value)
+        for eq in self.equations:
+            local = f"{path}: {eq}"
+            out.eqset.equations.append(
+                Equation(eq.lhs.xreplace(names), eq.rhs.xreplace(names), local))
+
+
+class _Flat:
+    """The equation set being assembled, and the global symbols and ports met so far."""
+
+    def __init__(self) -> None:
+        self.eqset = EquationSet([], [], [])
+        self.ports: dict[Port, tuple[sympy.Symbol, sympy.Symbol, str]] = {}
+        self.connections: list[tuple[Port, Port]] = []
+        self.taken: dict[str, str] = {"t": "time"}
+
+    def symbol(self, name: str, origin: str) -> sympy.Symbol:
+        if name in self.taken:
+            raise ModelError(f"the flattened name {name!r} of {origin} is also the name of "
+                             f"{self.taken[name]}; rename one of the components")
+        self.taken[name] = origin
+        symbol = sympy.Symbol(name)
+        self.eqset.origins[symbol] = origin
+        return symbol
+
+
+def connect(a: Port, b: Port) -> tuple[Port, Port]:
+    """Check that two ports can be connected and return them (see `Model.connect`)."""
+    check_compatible(a, b)
+    return a, b
+
+
+class Model:
+    """Components and their connections; usable itself as a component of a bigger model.
+
+    Parameters
+    ----------
+    name : str
+    components : iterable of Component or Model, optional
+    outputs : mapping, optional
+        Output name -> expression (text or sympy) in the flattened names, e.g.
+        ``{"P": "emf_v*emf_i"}``.
+
+    Examples
+    --------
+    A capacitor discharging through a resistor:
+
+    >>> from bondsim.components.library.electrical import Capacitor, Ground, Resistor
+    >>> rc = Model("rc")
+    >>> c, r, g = rc.add(Capacitor("C1", C=1e-3), Resistor("R1", R=1e3), Ground("gnd"))
+    >>> rc.connect(c.p, r.p); rc.connect(c.n, r.n); rc.connect(r.n, g.p)
+    >>> system = rc.system()
+    >>> system.states, system.f
+    ([C1_v], Matrix([[-C1_v/(C1_C*R1_R)]]))
+    >>> system.params
+    {C1_C: 0.001, R1_R: 1000.0}
+    """
+
+    def __init__(self, name: str, components: Iterable[Component | Model] = (),
+                 outputs: Mapping[str, Any] | None = None):
+        self.name = _check_name(name, "Model")
+        self.components: dict[str, Component | Model] = {}
+        self.connections: list[tuple[Port, Port]] = []
+        self.ports: dict[str, Port] = {}
+        self.outputs: dict[str, Any] = dict(outputs or {})
+        self.add(*components)
+
+    def add(self, *components: Component | Model) -> Any:
+        """Add components (in the order their states will take); returns them (one or a
+        tuple)."""
+        for c in components:
+            if not isinstance(c, (Component, Model)):
+                raise ModelError(f"model {self.name!r}: {c!r} is not a Component or Model")
+            if c.name in self.components:
+                raise ModelError(f"model {self.name!r} already has a component named {c.name!r}")
+            self.components[c.name] = c
+        return components[0] if len(components) == 1 else components
+
+    def _resolve(self, port: Port | str) -> Port:
+        if isinstance(port, Port):
+            return port
+        owner, _, name = str(port).partition(".")
+        if owner not in self.components or not name:
+            raise ModelError(f"model {self.name!r}: unknown port {port!r}; write "
+                             f"'component.port' with a component of {', '.join(self.components)}")
+        component = self.components[owner]
+        if name not in component.ports:
+            raise ModelError(f"model {self.name!r}: unknown port {port!r}; {owner} has "
+                             f"{', '.join(component.ports) or 'no ports'}")
+        return component.ports[name]
+
+    def connect(self, a: Port | str, b: Port | str) -> None:
+        """Connect two ports of the same connector type (ports or ``"component.port"``): their
+        across variables become equal and the through variables of every connection set sum
+        to zero."""
+        self.connections.append(connect(self._resolve(a), self._resolve(b)))
+
+    def port(self, name: str, inner: Port | str) -> Port:
+        """Expose the port of an inner component as this model's port `name`."""
+        self.ports[_check_name(name, "port")] = self._resolve(inner)
+        return self.ports[name]
+
+    def output(self, name: str, expr: Any) -> None:
+        """Add an output: an expression (text or sympy) in the flattened names."""
+        self.outputs[name] = expr
+
+    def __getattr__(self, item: str) -> Any:
+        inner = self.__dict__
+        if "components" not in inner or item.startswith("__"):
+            raise AttributeError(item)
+        if item in inner["ports"]:
+            return inner["ports"][item]
+        if item in inner["components"]:
+            return inner["components"][item]
+        raise AttributeError(f"model {self.name!r} has no port or component {item!r}; ports: "
+                             f"{', '.join(inner['ports']) or 'none'}; components: "
+                             f"{', '.join(inner['components']) or 'none'}")
+
+    def __repr__(self) -> str:
+        return f"Model({self.name!r}, {len(self.components)} components)"
+
+    def _flatten(self, path: str, out: _Flat) -> None:
+        for c in self.components.values():
+            c._flatten(f"{path}_{c.name}" if path else c.name, out)
+        out.connections += self.connections
+
+    def equation_set(self) -> EquationSet:
+        """The flattened equations of every component and connection, for the engine.
+
+        Raises
+        ------
+        ModelError
+            When a connection uses a port outside the model, or names collide.
+        """
+        out = _Flat()
+        self._flatten("", out)
+        parent: dict[Port, Port] = {p: p for p in out.ports}
+
+        def find(p: Port) -> Port:
+            while parent[p] is not p:
+                parent[p] = parent[parent[p]]
+                p = parent[p]
+            return p
+
+        for a, b in out.connections:
+            for p in (a, b):
+                if p not in parent:
+                    raise ModelError(f"connect({a}, {b}): {p} belongs to no component of "
+                                     f"model {self.name!r}; add its component first")
+            parent[find(a)] = find(b)
+        sets: dict[Port, list[Port]] = {}
+        for p in out.ports:
+            sets.setdefault(find(p), []).append(p)
+        for group in sets.values():
+            first, *others = (out.ports[p] for p in group)
+            if not others:  # floating: its through variable is left for the engine to report
+                out.eqset.origins[first[1]] = f"port {first[2]}, not connected"
+                continue
+            where = f"connect({', '.join(x[2] for x in (first, *others))})"
+            for other in others:
+                out.eqset.equations.append(Equation(other[0], first[0], where))
+            out.eqset.equations.append(
+                Equation(sympy.Add(*(x[1] for x in (first, *others))), sympy.S.Zero, where))
+        eqset = out.eqset
+        taken = {*eqset.states, *eqset.algebraic, *eqset.inputs, t}
+        taken |= {derivative_symbol(x) for x in eqset.states}
+        free = set().union(*(eq.residual.free_symbols for eq in eqset.equations))
+        for symbol in sorted(free - taken - set(eqset.params), key=lambda s: s.name):
+            eqset.params[symbol] = None  # named by the user in a parameter expression
+        known = {s.name: s for s in [*out.eqset.states, *out.eqset.algebraic, *out.eqset.inputs,
+                                     *out.eqset.params, t]}
+        for name, expr in self.outputs.items():
+            value = (parse_expression(expr, known) if isinstance(expr, str)
+                     else sympy.sympify(expr))
+            out.eqset.outputs[sympy.Symbol(name)] = value
+        return out.eqset
+
+    def system(self) -> System:
+        """The reduced model as a `System` (structural errors name equations and variables)."""
+        return reduce(self.equation_set(), name=self.name)
+
+    def sorting(self) -> Sorting:
+        """The causal order, algebraic loops, differentiated constraints and model order.
+
+        Examples
+        --------
+        Two masses joined rigidly are one body: the engine finds the constraint and
+        eliminates the second mass's position and velocity.
+
+        >>> from bondsim.components.library.translational import Fixed, Force, Mass, Spring
+        >>> model = Model("two")
+        >>> F, m1, m2, k, wall = model.add(Force("F"), Mass("m1"), Mass("m2"), Spring("k"),
+        ...                                Fixed("wall"))
+        >>> model.connect(F.flange, m1.flange_a); model.connect(m1.flange_b, m2.flange_a)
+        >>> model.connect(m2.flange_b, k.flange_a); model.connect(k.flange_b, wall.flange)
+        >>> sorting = model.sorting()
+        >>> sorting.order, sorting.constrained, sorting.system.states
+        (2, ('m2_flange_a_s = m1_flange_b_s',), [m1_s, m1_v])
+        """
+        eqset = self.equation_set()
+        first = analyze(eqset)
+        constrained = tuple(str(eqset.equations[i]) for i in first.unmatched_equations)
+        reduced, structure, _ = reduce_structure(eqset, first)
+        assignments, loops = [], []
+        for block in structure.blocks:
+            label = ""
+            if block.is_loop:
+                loops.append(tuple(v.name for v in block.unknowns))
+                label = f"loop {len(loops)}"
+            assignments += [(str(reduced.equations[i]), structure.matching[i].name, label)
+                            for i in block.equations]
+        system = reduce(eqset, name=self.name, structure=first)
+        return Sorting(tuple(assignments), tuple(loops), constrained, len(system.states), system)

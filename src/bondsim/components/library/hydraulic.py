@@ -1,0 +1,159 @@
+"""Hydraulic components: ports carry pressure ``p`` and volume flow ``q`` (into the port).
+
+Pressures are gauge pressures (relative to ambient); two-port components have the pressure
+drop ``dp = a.p - b.p`` and the flow ``q`` from ``a`` to ``b``.
+"""
+
+from __future__ import annotations
+
+import sympy
+
+from ..component import Component
+from ..connectors import HYDRAULIC
+
+__all__ = ["Volume", "Tank", "Orifice", "LinearOrifice", "PipeInertance", "FixedPressure",
+           "PressureSource", "FlowSource"]
+
+
+class _TwoPort(Component):
+    def ends(self, q_is_state: bool = False):
+        a, b = self.add_port("a", HYDRAULIC), self.add_port("b", HYDRAULIC)
+        dp = self.variable("dp")
+        q = self.state("q") if q_is_state else self.variable("q")
+        self.equation(dp, a.p - b.p)
+        self.equation(a.q, q)
+        self.equation(b.q, -q)
+        return dp, q
+
+
+class Volume(Component):
+    """A hydraulic capacitance ``C*der(p) = port.q``; state ``<name>_p``.
+
+    Examples
+    --------
+    >>> Volume("V1", C=1e-9).states
+    [p]
+    """
+
+    parameters = {"C": 1.0}
+
+    def build(self) -> None:
+        port = self.add_port("port", HYDRAULIC)
+        p = self.state("p")
+        self.equation(port.p, p)
+        self.equation(self.param("C") * self.der(p), port.q)
+
+
+class Tank(Component):
+    """An open tank of area ``A``: ``A*der(h) = port.q``, ``port.p = rho*g*h``; state
+    ``<name>_h``.
+
+    Examples
+    --------
+    >>> Tank("tank1", A=2.0).values
+    {'A': 2.0, 'rho': 1000.0, 'g': 9.81}
+    """
+
+    parameters = {"A": 1.0, "rho": 1000.0, "g": 9.81}
+
+    def build(self) -> None:
+        port = self.add_port("port", HYDRAULIC)
+        h = self.state("h")
+        self.equation(port.p, self.param("rho") * self.param("g") * h)
+        self.equation(self.param("A") * self.der(h), port.q)
+
+
+class Orifice(_TwoPort):
+    """A turbulent orifice ``q = Cd*sign(dp)*sqrt(|dp|)`` (`Cd` lumps area and density).
+
+    Examples
+    --------
+    >>> str(Orifice("valve").equations[-1])
+    'q = Cd*sqrt(Abs(dp))*sign(dp)'
+    """
+
+    parameters = {"Cd": 1.0}
+
+    def build(self) -> None:
+        dp, q = self.ends()
+        self.equation(q, self.param("Cd") * sympy.sign(dp) * sympy.sqrt(sympy.Abs(dp)))
+
+
+class LinearOrifice(_TwoPort):
+    """A laminar restriction ``dp = R*q``.
+
+    Examples
+    --------
+    >>> str(LinearOrifice("R1").equations[-1])
+    'dp = R*q'
+    """
+
+    parameters = {"R": 1.0}
+
+    def build(self) -> None:
+        dp, q = self.ends()
+        self.equation(dp, self.param("R") * q)
+
+
+class PipeInertance(_TwoPort):
+    """The fluid inertance of a pipe ``I*der(q) = dp`` (``I = rho*l/A``); state ``<name>_q``.
+
+    Examples
+    --------
+    >>> PipeInertance("pipe").states
+    [q]
+    """
+
+    parameters = {"I": 1.0}
+
+    def build(self) -> None:
+        dp, q = self.ends(q_is_state=True)
+        self.equation(self.param("I") * self.der(q), dp)
+
+
+class FixedPressure(Component):
+    """A reservoir at the pressure ``p0`` (ambient by default).
+
+    Examples
+    --------
+    >>> FixedPressure("ambient").values
+    {'p0': 0.0}
+    """
+
+    parameters = {"p0": 0.0}
+
+    def build(self) -> None:
+        self.equation(self.add_port("port", HYDRAULIC).p, self.param("p0"))
+
+
+class PressureSource(Component):
+    """A pressure ``P`` imposed at its port; an input named after the source unless given.
+
+    Examples
+    --------
+    >>> PressureSource("pump").signals
+    ('P',)
+    """
+
+    parameters = {"P": None}
+    signals = ("P",)
+
+    def build(self) -> None:
+        self.equation(self.add_port("port", HYDRAULIC).p, self.param("P"))
+
+
+class FlowSource(Component):
+    """A volume flow ``Q`` delivered out of its port; an input named after the source unless
+    given.
+
+    Examples
+    --------
+    >>> FlowSource("q_in").signals
+    ('Q',)
+    """
+
+    parameters = {"Q": None}
+    signals = ("Q",)
+
+    def build(self) -> None:
+        self.equation(self.add_port("port", HYDRAULIC).q, -self.param("Q"))

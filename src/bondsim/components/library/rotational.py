@@ -1,0 +1,129 @@
+"""Rotational mechanics: flanges carry angle ``phi`` and torque ``tau``.
+
+A flange torque is the torque the connection exerts *on* the component, positive along ``phi``.
+"""
+
+from __future__ import annotations
+
+from ..component import Component
+from ..connectors import ROTATIONAL
+
+__all__ = ["Inertia", "Spring", "Damper", "Fixed", "Torque", "IdealGear"]
+
+
+class _Compliant(Component):
+    """Two flanges, a relative angle ``phi_rel = phi_b - phi_a`` and a torque through."""
+
+    def compliant(self, phi_rel_is_state: bool = False):
+        a = self.add_port("flange_a", ROTATIONAL)
+        b = self.add_port("flange_b", ROTATIONAL)
+        rel = self.state("phi_rel", avoid=True) if phi_rel_is_state else self.variable("phi_rel")
+        tau = self.variable("tau")
+        self.equation(rel, b.phi - a.phi)
+        self.equation(b.tau, tau)
+        self.equation(a.tau, -tau)
+        return rel, tau
+
+
+class Inertia(Component):
+    """A rotor ``J*der(w) = flange_a.tau + flange_b.tau``; states ``<name>_phi``, ``<name>_w``.
+
+    Examples
+    --------
+    >>> Inertia("rotor", J=0.01).states
+    [phi, w]
+    """
+
+    parameters = {"J": 1.0}
+
+    def build(self) -> None:
+        a = self.add_port("flange_a", ROTATIONAL)
+        b = self.add_port("flange_b", ROTATIONAL)
+        phi, w = self.state("phi"), self.state("w")
+        self.equation(a.phi, phi)
+        self.equation(b.phi, phi)
+        self.equation(self.der(phi), w)
+        self.equation(self.param("J") * self.der(w), a.tau + b.tau)
+
+
+class Spring(_Compliant):
+    """A torsion spring ``tau = c*(phi_rel - phi_rel0)``.
+
+    Examples
+    --------
+    >>> Spring("shaft", c=50).values
+    {'c': 50, 'phi_rel0': 0.0}
+    """
+
+    parameters = {"c": 1.0, "phi_rel0": 0.0}
+
+    def build(self) -> None:
+        rel, tau = self.compliant()
+        self.equation(tau, self.param("c") * (rel - self.param("phi_rel0")))
+
+
+class Damper(_Compliant):
+    """A viscous rotational damper ``tau = d*der(phi_rel)``.
+
+    Examples
+    --------
+    >>> Damper("bearing", d=0.1).avoid
+    [phi_rel]
+    """
+
+    parameters = {"d": 1.0}
+
+    def build(self) -> None:
+        rel, tau = self.compliant(phi_rel_is_state=True)
+        self.equation(tau, self.param("d") * self.der(rel))
+
+
+class Fixed(Component):
+    """A flange fixed at the angle ``phi0``.
+
+    Examples
+    --------
+    >>> Fixed("housing").values
+    {'phi0': 0.0}
+    """
+
+    parameters = {"phi0": 0.0}
+
+    def build(self) -> None:
+        self.equation(self.add_port("flange", ROTATIONAL).phi, self.param("phi0"))
+
+
+class Torque(Component):
+    """A torque ``tau`` driving its flange; an input named after the source unless given.
+
+    Examples
+    --------
+    >>> Torque("T", tau=2.0).values
+    {'tau': 2.0}
+    """
+
+    parameters = {"tau": None}
+    signals = ("tau",)
+
+    def build(self) -> None:
+        self.equation(self.add_port("flange", ROTATIONAL).tau, -self.param("tau"))
+
+
+class IdealGear(Component):
+    """A lossless gear of ratio ``phi_a/phi_b``: ``phi_a = ratio*phi_b``,
+    ``ratio*tau_a + tau_b = 0``.
+
+    Examples
+    --------
+    >>> [str(eq) for eq in IdealGear("g", ratio=3).equations]
+    ['flange_a_phi = flange_b_phi*ratio', 'flange_a_tau*ratio + flange_b_tau = 0']
+    """
+
+    parameters = {"ratio": 1.0}
+
+    def build(self) -> None:
+        a = self.add_port("flange_a", ROTATIONAL)
+        b = self.add_port("flange_b", ROTATIONAL)
+        ratio = self.param("ratio")
+        self.equation(a.phi, ratio * b.phi)
+        self.equation(ratio * a.tau + b.tau, 0)

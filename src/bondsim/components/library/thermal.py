@@ -1,0 +1,78 @@
+"""Heat transfer components: ports carry temperature ``T`` and heat flow ``Q`` (into the port)."""
+
+from __future__ import annotations
+
+from ..component import Component
+from ..connectors import THERMAL
+
+__all__ = ["HeatCapacitor", "ThermalConductor", "FixedTemperature", "HeatFlowSource"]
+
+
+class HeatCapacitor(Component):
+    """A lumped heat capacity ``C*der(T) = port.Q``; state ``<name>_T``.
+
+    Examples
+    --------
+    >>> HeatCapacitor("body", C=450.0).states
+    [T]
+    """
+
+    parameters = {"C": 1.0}
+
+    def build(self) -> None:
+        port = self.add_port("port", THERMAL)
+        T = self.state("T")
+        self.equation(port.T, T)
+        self.equation(self.param("C") * self.der(T), port.Q)
+
+
+class ThermalConductor(Component):
+    """Conduction ``Q = G*(a.T - b.T)`` from port ``a`` to port ``b``.
+
+    Examples
+    --------
+    >>> str(ThermalConductor("wall", G=2).equations[-1])
+    'Q = G*dT'
+    """
+
+    parameters = {"G": 1.0}
+
+    def build(self) -> None:
+        a, b = self.add_port("a", THERMAL), self.add_port("b", THERMAL)
+        dT, Q = self.variable("dT"), self.variable("Q")
+        self.equation(dT, a.T - b.T)
+        self.equation(a.Q, Q)
+        self.equation(b.Q, -Q)
+        self.equation(Q, self.param("G") * dT)
+
+
+class FixedTemperature(Component):
+    """A port held at the temperature ``T0`` (ambient).
+
+    Examples
+    --------
+    >>> FixedTemperature("ambient", T0=293.15).values
+    {'T0': 293.15}
+    """
+
+    parameters = {"T0": 293.15}
+
+    def build(self) -> None:
+        self.equation(self.add_port("port", THERMAL).T, self.param("T0"))
+
+
+class HeatFlowSource(Component):
+    """A heat flow ``Q`` delivered out of its port; an input named after the source unless
+    given.
+
+    Examples
+    --------
+    >>> HeatFlowSource("heater").signals
+    ('Q',)
+    """
+
+    parameters = {"Q": None}
+    signals = ("Q",)
+
+    def build(self) -> None:
+        self.equation(self.add_port("port", THERMAL).Q, -self.param("Q"))
