@@ -1,0 +1,67 @@
+"""Issue 7, three-body translational system from its 16 cut-open equations.
+
+Two lower bodies (m2, m3) on springs k1, k2 to the wall with a hydraulic damper B3 between
+them; a top body m1 on wheels on both (viscous B1 to m2, B2 to m3), pushed by F. By hand:
+dv1/dt = (F - (B1+B2) v1 + B1 v2 + B2 v3)/m1, and after a unit step the lower bodies come to
+rest with v1 -> 1/(B1+B2), x2 -> B1/(k1 (B1+B2)) and x3 -> B2/(k2 (B1+B2)).
+"""
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from bondsim.components import EquationModel
+
+THREE_BODIES = """
+    F_m1 = F - F_b1 - F_b2          # body balances: the inertial forces
+    F_m2 = F_b1 - F_k1 - F_b3
+    F_m3 = F_b2 + F_b3 - F_k2
+    F_m1 = m1*der(v1)               # inertial laws: the derivatives
+    F_m2 = m2*der(v2)
+    F_m3 = m3*der(v3)
+    der(x2) = v2
+    der(x3) = v3
+    v_b1 = v1 - v2                  # relative velocities
+    v_b2 = v1 - v3
+    v_b3 = v2 - v3
+    F_b1 = B1*v_b1                  # constitutive laws: the internal forces
+    F_b2 = B2*v_b2
+    F_b3 = B3*v_b3
+    F_k1 = k1*x2
+    F_k2 = k2*x3
+"""
+VARIABLES = ["F_m1", "F_m2", "F_m3", "v_b1", "v_b2", "v_b3", "F_b1", "F_b2", "F_b3", "F_k1",
+             "F_k2"]
+
+
+def model():
+    return EquationModel(THREE_BODIES, variables=VARIABLES, inputs=["F"])
+
+
+def test_each_equation_is_solved_for_its_textbook_variable_class():
+    solved = {text.split("#")[0].strip(): v for text, v, _ in model().sorting().assignments}
+    assert solved["F_m1 = F - F_b1 - F_b2"] == "F_m1"
+    assert solved["F_m1 = m1*der(v1)"] == "dv1/dt"
+    assert solved["F_b3 = B3*v_b3"] == "F_b3"
+    assert solved["F_k1 = k1*x2"] == "F_k1"
+    assert solved["v_b2 = v1 - v3"] == "v_b2"
+    assert len(solved) == 16
+
+
+def test_state_equations_match_the_direct_derivation():
+    system = model().system()
+    F, B1, B2, B3, m1, m2, k1, v1, v2, v3, x2 = sp.symbols("F B1 B2 B3 m1 m2 k1 v1 v2 v3 x2")
+    assert [s.name for s in system.states] == ["v1", "v2", "v3", "x2", "x3"]
+    assert sp.simplify(system.f[0] - (F - (B1 + B2) * v1 + B1 * v2 + B2 * v3) / m1) == 0
+    assert sp.simplify(system.f[1] - (B1 * (v1 - v2) - k1 * x2 - B3 * (v2 - v3)) / m2) == 0
+
+
+def test_unit_step_settles_where_the_hand_calculation_says():
+    params = {"m1": 1.0, "m2": 2.0, "m3": 1.5, "B1": 0.5, "B2": 1.5, "B3": 2.0, "k1": 3.0,
+              "k2": 4.0}
+    res = model().system().simulate(200, inputs={"F": 1.0}, params=params, rtol=1e-10,
+                                    atol=1e-12)
+    assert res["v1"][-1] == pytest.approx(1 / (0.5 + 1.5), rel=1e-6)
+    assert res["x2"][-1] == pytest.approx(0.5 / (3.0 * 2.0), rel=1e-6)
+    assert res["x3"][-1] == pytest.approx(1.5 / (4.0 * 2.0), rel=1e-6)
+    assert abs(res["v2"][-1]) < 1e-8 and np.isfinite(res["v3"][-1])
