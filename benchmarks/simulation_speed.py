@@ -42,7 +42,7 @@ def hand_written(n: int):
     return rhs, (lambda t, y: jac)
 
 
-def timed(fn, repeat: int = 3) -> float:
+def timed(fn, repeat: int = 9) -> float:
     best = np.inf
     for _ in range(repeat):
         start = time.perf_counter()
