@@ -134,13 +134,6 @@ def _tolerance(*matrices: np.ndarray) -> float:
     return 1e-9 * scale
 
 
-def _numeric_rank(M: np.ndarray, tol: float | None) -> int:
-    if M.size == 0:
-        return 0
-    sv = np.linalg.svd(M, compute_uv=False)
-    return int(np.sum(sv > (tol if tol is not None else _tolerance(M) * max(M.shape))))
-
-
 def controllability_rank(lin: LinearSystem, params: Mapping | None = None,
                          tol: float | None = None) -> int:
     """Rank of the controllability matrix (generic rank when entries hold parameters).
