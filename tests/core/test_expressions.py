@@ -365,7 +365,6 @@ DENIAL_OF_SERVICE = [
     "1" * 101,
     "1" * 5000,
     "x+" * 6000 + "x",
-    "+".join(["x"] * 200),
     "-" * 200 + "x",
     "-" * 9000 + "x",
     "sin(" * 120 + "x" + ")" * 120,
@@ -387,6 +386,9 @@ def test_large_but_legal_input_is_fine():
     assert len(result.args) == 1000
     assert parse_expression("(" * 150 + "x" + ")" * 150) == x
     assert parse_expression("2**1000") == 2**1000
+    # long sums and products are chains, not nesting: legal however many terms
+    assert parse_expression("+".join(["x"] * 200)) == 200 * x
+    assert parse_expression("*".join(["x"] * 150)) == x**150
     assert time.perf_counter() - start < 2.0
 
 

@@ -43,6 +43,7 @@ _FUNCTIONS: dict[str, tuple[Callable[..., sympy.Expr], int, int | None]] = {
 }  # fmt: skip
 _ARITHMETIC = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
                ast.Div: operator.truediv, ast.Pow: operator.pow}  # fmt: skip
+_CHAINS = (ast.Add, ast.Sub, ast.Mult, ast.Div)
 _OPERATORS = {ast.FloorDiv: "//", ast.Mod: "%", ast.MatMult: "@", ast.LShift: "<<",
               ast.RShift: ">>", ast.BitOr: "|", ast.BitAnd: "&", ast.Not: "not",
               ast.Invert: "~"}  # fmt: skip
@@ -184,6 +185,8 @@ class _Parser:
         elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.UAdd | ast.USub):
             operand = self.visit(node.operand, depth + 1)
             value = -operand if isinstance(node.op, ast.USub) else operand
+        elif isinstance(node, ast.BinOp) and isinstance(node.op, _CHAINS):
+            value = self.chain(node, depth)
         elif isinstance(node, ast.BinOp) and type(node.op) in _ARITHMETIC:
             left, right = self.visit(node.left, depth + 1), self.visit(node.right, depth + 1)
             if isinstance(node.op, ast.Pow):
@@ -198,6 +201,22 @@ class _Parser:
             hint = _FORBIDDEN.get(type(node), f"{type(node).__name__} is not allowed")
             raise self.error(node, f"{hint}: '{self.fragment(node)}'")
         return self.checked(value, node)
+
+    def chain(self, node: ast.BinOp, depth: int) -> sympy.Expr:
+        """``a + b - c + ...`` or ``a * b / c ...`` walked iteratively along its left spine,
+        so a long sum or product counts as one level of nesting, not one per term."""
+        group = (ast.Add, ast.Sub) if isinstance(node.op, (ast.Add, ast.Sub)) else \
+            (ast.Mult, ast.Div)
+        spine = []
+        while isinstance(node, ast.BinOp) and isinstance(node.op, group):
+            spine.append(node)
+            node = node.left
+        value = self.visit(node, depth + 1)
+        for link in reversed(spine):
+            right = self.visit(link.right, depth + 1)
+            value = self.checked(self.apply(_ARITHMETIC[type(link.op)], (value, right), link),
+                                 link)
+        return value
 
     def constant(self, node: ast.Constant) -> sympy.Expr:
         value = node.value
