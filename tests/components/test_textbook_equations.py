@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+import bondsim as bs
 from bondsim.components import EquationModel
 
 THREE_BODIES = """
@@ -65,3 +66,39 @@ def test_unit_step_settles_where_the_hand_calculation_says():
     assert res["x2"][-1] == pytest.approx(0.5 / (3.0 * 2.0), rel=1e-6)
     assert res["x3"][-1] == pytest.approx(1.5 / (4.0 * 2.0), rel=1e-6)
     assert abs(res["v2"][-1]) < 1e-8 and np.isfinite(res["v3"][-1])
+
+
+CART_PENDULUM = """
+    M*der(vx) = F - Hx                 # cart, pushed by F, pulled by the rod
+    m*der(vxb) = Hx                    # bob: Newton in x and y
+    m*der(vyb) = Hy - m*g
+    der(x) = vx
+    der(xb) = vxb
+    der(yb) = vyb
+    xb = x + l*sin(theta)              # the rod joins cart and bob
+    yb = l*cos(theta)
+    Hx*cos(theta) = Hy*sin(theta)      # a massless rod carries force along itself
+"""
+
+
+def test_cart_pendulum_from_newton_euler_equations_has_order_four_and_equals_lagrange():
+    """Six integrators are written, the angle is algebraic; the engine differentiates the
+    rod constraints (promoting the angle to a state) and ends with order 4, equal to the
+    Lagrangian model of Mughal Ex. 2.2."""
+    model = EquationModel(CART_PENDULUM, variables=["Hx", "Hy", "theta"], inputs=["F"])
+    system = model.system()
+    assert len(system.states) == 4 and not system.is_dae
+    x, th, M, m, l, g = sp.symbols("x theta M m l g")
+    xd, thd = sp.symbols("x_dot theta_dot")
+    lagrange = bs.lagrangian(
+        [x, th], T=M * xd**2 / 2 + m * ((xd + l * thd * sp.cos(th))**2
+                                        + (l * thd * sp.sin(th))**2) / 2,
+        V=m * g * l * sp.cos(th), forces={x: sp.Symbol("F")}, inputs=["F"])
+    params = {"M": 1.0, "m": 0.3, "l": 0.7, "g": 9.81}
+    t = np.linspace(0, 1.5, 151)
+    ours = system.simulate(t, x0={"theta": 0.2}, params=params, inputs={"F": 0.5},
+                           rtol=1e-10, atol=1e-12)
+    reference = lagrange.simulate(t, x0={"theta": 0.2}, params=params, inputs={"F": 0.5},
+                                  rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(ours["x"], reference["x"], atol=1e-7)
+    np.testing.assert_allclose(ours["theta"], reference["theta"], atol=1e-7)

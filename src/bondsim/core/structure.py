@@ -305,18 +305,22 @@ def _substitute_energy(energy: dict, values: dict) -> dict:
             for kind, terms in energy.items()}
 
 
-def _rate(expr: sympy.Expr, eqset: EquationSet, inputs: list, what: str) -> sympy.Expr:
+def _rate(expr: sympy.Expr, eqset: EquationSet, inputs: list, what: str,
+          promoted: list) -> sympy.Expr:
     """d(expr)/dt through the derivatives the equation set knows (chain rule).
 
     States and algebraic variables that were states carry their derivative symbols; an input
-    gets a new input ``<name>_dot`` (appended to `inputs`).
+    gets a new input ``<name>_dot`` (appended to `inputs`). An algebraic variable without a
+    derivative is promoted to a state (appended to `promoted`): its derivative becomes an
+    unknown and the equation that fixed it becomes a constraint among the states, which the
+    next round reduces (Pantelides' differentiation, one round at a time).
     """
-    unknown = set(eqset.algebraic)
+    unknown = set(eqset.algebraic) - set(promoted)
     rate = expr.diff(eqset.time)
     for v in sorted(expr.free_symbols, key=lambda s: s.name):
         if v == eqset.time or v in eqset.params:
             continue
-        if v in eqset.states or derivative_symbol(v) in unknown:
+        if v in eqset.states or v in promoted or derivative_symbol(v) in unknown:
             rate += expr.diff(v) * derivative_symbol(v)
         elif v in eqset.inputs:
             u_dot = sympy.Symbol(f"{v.name}_dot")
@@ -326,10 +330,8 @@ def _rate(expr: sympy.Expr, eqset: EquationSet, inputs: list, what: str) -> symp
                 inputs.append(u_dot)
             rate += expr.diff(v) * u_dot
         elif v in unknown:
-            raise ModelError(
-                f"{what} depends on {v}, whose time derivative the model does not define; "
-                "this structure needs the full Pantelides index reduction"
-            )
+            promoted.append(v)
+            rate += expr.diff(v) * derivative_symbol(v)
     return rate
 
 
@@ -404,8 +406,11 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     for it explicitly, that state is replaced by the solution everywhere (it becomes a
     dependent state) and its derivative by the chain rule. Otherwise the state becomes an
     algebraic variable fixed by ``g = 0`` and its derivative one fixed by ``dg/dt = 0``: the
-    dummy-derivative form, left to the DAE solver. Further rounds (in `reduce`) handle the
-    constraints the differentiated ones impose in turn (index 3 of mechanical constraints).
+    dummy-derivative form, left to the DAE solver. An algebraic variable whose derivative
+    the chain rule needs (a joint angle written as an unknown) is promoted to a state, so the
+    equation that fixed it becomes a constraint for the next round. Further rounds (in
+    `reduce`) handle the constraints the differentiated ones impose in turn (index 3 of
+    mechanical constraints).
     """
     constraints = _constraints(eqset, structure)
     states = set(eqset.states)
@@ -426,18 +431,21 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     ]
     algebraic = list(eqset.algebraic) + rates + ([] if dependent else chosen)
     widened = replace(eqset, states=kept, algebraic=algebraic)
+    promoted: list[sympy.Symbol] = []
     for k, x in enumerate(chosen):
         origin = eqset.origins.get(x, x.name)
         if dependent:
-            rate = _rate(dependent[x], widened, inputs, str(x))
+            rate = _rate(dependent[x], widened, inputs, str(x), promoted)
             equations.append(Equation(rates[k], rate, f"{origin} (constraint rate)", rates[k]))
         else:
             eq, g = constraints[k]
             equations.append(Equation(g, 0, f"{eq.origin} (constraint)", x))
-            equations.append(Equation(_rate(g, widened, inputs, str(x)), 0,
+            equations.append(Equation(_rate(g, widened, inputs, str(x), promoted), 0,
                                       f"{eq.origin} (differentiated constraint)", rates[k]))
     reduced = replace(
         widened,
+        states=kept + promoted,
+        algebraic=[z for z in algebraic if z not in promoted],
         equations=equations,
         inputs=inputs,
         outputs={y: sympy.sympify(e).xreplace(dependent) for y, e in eqset.outputs.items()},
