@@ -102,3 +102,49 @@ def test_cart_pendulum_from_newton_euler_equations_has_order_four_and_equals_lag
                                   rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(ours["x"], reference["x"], atol=1e-7)
     np.testing.assert_allclose(ours["theta"], reference["theta"], atol=1e-7)
+
+
+DOUBLE_PENDULUM_ON_CART = """
+    M*der(vx) = F - H1x
+    m1*der(v1x) = H1x - H2x
+    m1*der(v1y) = H1y - H2y - m1*g
+    m2*der(v2x) = H2x
+    m2*der(v2y) = H2y - m2*g
+    der(x) = vx
+    der(x1) = v1x
+    der(y1) = v1y
+    der(x2) = v2x
+    der(y2) = v2y
+    x1 = x + l1*sin(th1)
+    y1 = l1*cos(th1)
+    x2 = x1 + l2*sin(th2)
+    y2 = y1 + l2*cos(th2)
+    H1x*cos(th1) = H1y*sin(th1)
+    H2x*cos(th2) = H2y*sin(th2)
+"""
+
+
+def test_double_inverted_pendulum_on_a_cart_has_order_six_and_equals_lagrange():
+    """Ten integrators written, order 6 after index reduction; the same motion as the
+    Lagrangian model. (Its linearization at the exact upright point is not yet available:
+    the engine solves a rod equation for the vertical force, dividing by sin(theta).)"""
+    model = EquationModel(DOUBLE_PENDULUM_ON_CART, inputs=["F"],
+                          variables=["H1x", "H1y", "H2x", "H2y", "th1", "th2"])
+    system = model.system()
+    assert len(system.states) == 6 and not system.is_dae
+    x, a, b, M, m1, m2, l1, l2, g = sp.symbols("x th1 th2 M m1 m2 l1 l2 g")
+    xd, ad, bd = sp.symbols("x_dot th1_dot th2_dot")
+    v1 = (xd + l1 * ad * sp.cos(a), -l1 * ad * sp.sin(a))
+    v2 = (v1[0] + l2 * bd * sp.cos(b), v1[1] - l2 * bd * sp.sin(b))
+    T = M * xd**2 / 2 + m1 * (v1[0]**2 + v1[1]**2) / 2 + m2 * (v2[0]**2 + v2[1]**2) / 2
+    V = m1 * g * l1 * sp.cos(a) + m2 * g * (l1 * sp.cos(a) + l2 * sp.cos(b))
+    lagrange = bs.lagrangian([x, a, b], T=T, V=V, forces={x: sp.Symbol("F")}, inputs=["F"])
+    params = {"M": 1.0, "m1": 0.3, "m2": 0.2, "l1": 0.6, "l2": 0.4, "g": 9.81}
+    t = np.linspace(0, 1.0, 101)
+    start = {"th1": 0.1, "th2": -0.05}
+    ours = system.simulate(t, x0=start, params=params, inputs={"F": 0.3}, rtol=1e-10,
+                           atol=1e-12)
+    reference = lagrange.simulate(t, x0=start, params=params, inputs={"F": 0.3}, rtol=1e-10,
+                                  atol=1e-12)
+    for name in ("x", "th1", "th2"):
+        np.testing.assert_allclose(ours[name], reference[name], atol=1e-6)
