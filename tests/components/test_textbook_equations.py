@@ -125,9 +125,9 @@ DOUBLE_PENDULUM_ON_CART = """
 
 
 def test_double_inverted_pendulum_on_a_cart_has_order_six_and_equals_lagrange():
-    """Ten integrators written, order 6 after index reduction; the same motion as the
-    Lagrangian model. (Its linearization at the exact upright point is not yet available:
-    the engine solves a rod equation for the vertical force, dividing by sin(theta).)"""
+    """Ten integrators written, order 6 after index reduction; the same motion and the same
+    upright eigenvalues as the Lagrangian model (the rod equations are solved for the force
+    whose coefficient does not vanish upright, so the model is defined there)."""
     model = EquationModel(DOUBLE_PENDULUM_ON_CART, inputs=["F"],
                           variables=["H1x", "H1y", "H2x", "H2y", "th1", "th2"])
     system = model.system()
@@ -148,3 +148,6 @@ def test_double_inverted_pendulum_on_a_cart_has_order_six_and_equals_lagrange():
                                   atol=1e-12)
     for name in ("x", "th1", "th2"):
         np.testing.assert_allclose(ours[name], reference[name], atol=1e-6)
+    ours_eig = np.sort_complex(np.linalg.eigvals(system.linearize().numeric(params).A))
+    reference_eig = np.sort_complex(np.linalg.eigvals(lagrange.linearize().numeric(params).A))
+    np.testing.assert_allclose(ours_eig, reference_eig, atol=1e-8)

@@ -103,10 +103,38 @@ def _match(eqset: EquationSet, rows) -> tuple[dict, dict]:
         v = eq.solve_for
         if v is not None and v not in eq_of_var and v in rows[i]:
             var_of_eq[i], eq_of_var[v] = v, i
-    for i in range(len(rows)):
-        if i not in var_of_eq:
-            _augment(i, rows, var_of_eq, eq_of_var)
+    free = [i for i in range(len(rows)) if i not in var_of_eq]
+    if free:
+        # First match along "safe" edges only: an equation is solved for a variable whose
+        # coefficient vanishes at the origin (H*cos(theta) = V*sin(theta) for V) only when
+        # nothing else is possible, so that the solved model stays defined at rest.
+        safe = list(rows)
+        reference = _reference_point(eqset)
+        for i in free:
+            safe[i] = [v for v in rows[i] if _safe(eqset.equations[i], v, reference)]
+        for i in free:
+            _augment(i, safe, var_of_eq, eq_of_var)
+        for i in free:
+            if i not in var_of_eq:
+                _augment(i, rows, var_of_eq, eq_of_var)
     return var_of_eq, eq_of_var
+
+
+def _reference_point(eqset: EquationSet) -> dict:
+    """States, unknowns, inputs and time at zero, parameters at their default or one."""
+    point = {s: 0 for s in [*eqset.states, *eqset.unknowns, *eqset.inputs, eqset.time]}
+    for p, default in eqset.params.items():
+        point[p] = default if isinstance(default, (int, float)) and default else 1
+    return point
+
+
+def _safe(eq: Equation, v: sympy.Symbol, point: dict) -> bool:
+    """Whether solving `eq` for `v` divides by something nonzero at `point`."""
+    try:
+        value = sympy.sympify(sympy.sympify(eq.residual).diff(v).xreplace(point))
+        return bool(value.is_number and value.is_finite and value != 0)
+    except (TypeError, ValueError, ZeroDivisionError):
+        return False
 
 
 def _blt(rows, var_of_eq: dict, eq_of_var: dict) -> tuple[Block, ...]:
