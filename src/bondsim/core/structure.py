@@ -529,14 +529,15 @@ def reduce_structure(eqset: EquationSet, structure: Structure | None = None):
         For an over-determined (contradictory) or under-determined model.
     """
     dependent: dict = {}
-    for _ in range(len(eqset.states) + 1):
+    # each round removes a state, and may promote an algebraic variable to one
+    for _ in range(2 * (len(eqset.states) + len(eqset.algebraic)) + 1):
         structure = structure or analyze(eqset)
         if not structure.unmatched_equations:
             break
         eqset, new = _eliminate_constrained_states(eqset, structure)
         structure = None
         dependent = {x: h.xreplace(new) for x, h in dependent.items()} | new
-    else:  # pragma: no cover - each round removes at least one state
+    else:  # pragma: no cover
         raise ModelError("constraint elimination did not converge")
     if structure.unmatched_unknowns:
         raise ModelError(_underdetermined(eqset, structure))
