@@ -101,7 +101,5 @@ def test_png_renders(tmp_path):
 
 
 def test_jupyter_shows_graphs_and_systems():
-    if not hasattr(bs.BondGraph, "_repr_svg_"):
-        pytest.skip("BondGraph._repr_svg_ not added yet")
     assert MSD._repr_svg_().startswith("<svg")
     assert "\\dot{p}_{m}" in MSD.state_equations()._repr_latex_()
