@@ -7,7 +7,7 @@ Each system's outputs are signals. An input is connected to the signal of the sa
 disturbances, noise). States are concatenated, prefixed ``<system name>_`` when the system
 has a name. Connected inputs are replaced by the expressions of the outputs feeding them;
 outputs that feed each other through direct feedthrough (D-terms) form algebraic loops,
-solved symbolically when they are linear in the loop's signals and refused otherwise.
+solved by the shared structural engine, symbolically when linear, and refused otherwise.
 """
 
 from __future__ import annotations
@@ -16,11 +16,12 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import networkx as nx
 import sympy
-from sympy.solvers.solveset import NonlinearError
 
+from ..core.equations import Equation, EquationSet
 from ..core.errors import ModelError
+from ..core.structure import reduce
+from ..core.symbols import t
 from ..core.system import LinearSystem, System
 from .controllers import state_space, summing_junction
 
@@ -155,32 +156,29 @@ def _pairs(connections: Any) -> list[tuple[str, Any]]:
 
 
 def _solve_outputs(equations: dict[sympy.Dummy, sympy.Expr], names: dict) -> dict:
-    """Output dummies -> expressions free of output dummies, loops solved when linear."""
-    graph = nx.DiGraph()
-    graph.add_nodes_from(equations)
-    for y, expr in equations.items():
-        for dep in expr.free_symbols & equations.keys():
-            graph.add_edge(y, dep)
-    condensed = nx.condensation(graph)
-    solved: dict = {}
-    for component in reversed(list(nx.topological_sort(condensed))):
-        members = sorted(condensed.nodes[component]["members"], key=lambda d: names[d])
-        exprs = [equations[y].xreplace(solved) for y in members]
-        if len(members) == 1 and members[0] not in exprs[0].free_symbols:
-            solved[members[0]] = exprs[0]
-            continue
-        loop = ", ".join(names[y] for y in members)
-        try:
-            M, b = sympy.linear_eq_to_matrix([y - e for y, e in zip(members, exprs)], members)
-        except NonlinearError:
-            raise ModelError(f"interconnect: nonlinear algebraic loop through {loop}; break it "
-                             "with dynamics (e.g. a fast first-order sensor or actuator)"
-                             ) from None
-        if M.det() == 0:
-            raise ModelError(f"interconnect: the algebraic loop through {loop} is singular "
-                             "(ill-posed feedback, e.g. a loop gain of exactly 1)")
-        solved |= dict(zip(members, M.LUsolve(b)))
-    return solved
+    """Output dummies -> expressions free of output dummies.
+
+    The outputs' equations go to the shared structural engine, which orders them and solves
+    the algebraic loops that direct feedthrough closes, symbolically when linear.
+    """
+    unknowns = list(equations)
+    known = set().union(*(e.free_symbols for e in equations.values())) - set(unknowns) - {t}
+    keys = [sympy.Dummy(f"out{k}") for k in range(len(unknowns))]
+    eqset = EquationSet(
+        states=[], algebraic=unknowns,
+        equations=[Equation(y, e, f"output {names[y]}", y) for y, e in equations.items()],
+        params=dict.fromkeys(known), outputs=dict(zip(keys, unknowns)),
+    )
+    try:
+        system = reduce(eqset)
+    except ModelError as error:
+        raise ModelError(f"interconnect: {error} (ill-posed feedback, e.g. a loop gain of "
+                         "exactly 1)") from None
+    if system.algebraic:
+        loop = ", ".join(names[y] for y in system.algebraic)
+        raise ModelError(f"interconnect: nonlinear algebraic loop through {loop}; break it "
+                         "with dynamics (e.g. a fast first-order sensor or actuator)")
+    return dict(zip(unknowns, system.g))
 
 
 def _merge_params(parts: list[_Part]) -> dict:
