@@ -177,9 +177,8 @@ class SimResult:
                              worst / scale)
 
     def _sum(self, terms: dict, what: str) -> np.ndarray:
-        total = np.zeros_like(self.t)
+        """The terms added symbolically, then evaluated along the trajectory at once."""
         for name, expr in terms.items():
             if sympy.sympify(expr).has(sympy.nan):
                 raise SimulationError(f"the {what} of {name} is not available symbolically")
-            total = total + self.evaluate(expr)
-        return total
+        return self.evaluate(sympy.Add(*map(sympy.sympify, terms.values())))
