@@ -25,6 +25,10 @@ from .equation_model import Sorting
 __all__ = ["Component", "Model", "connect"]
 
 
+_SELECT = {"default": None, "avoid": "prefer_dependent", "prefer": "prefer_states",
+           "always": "always_states"}
+
+
 def _check_name(name: Any, what: str) -> str:
     if not isinstance(name, str) or not name.isidentifier() or name.startswith("_"):
         raise ModelError(f"{what} name {name!r} must be an identifier (letters, digits, _) "
@@ -78,7 +82,8 @@ class Component:
         self.ports: dict[str, Port] = {}
         self.states: list[sympy.Symbol] = []
         self.variables: list[sympy.Symbol] = []
-        self.avoid: list[sympy.Symbol] = []
+        self.selection: dict[sympy.Symbol, str] = {}
+        self.energy_terms: dict[str, list[sympy.Expr]] = {}
         self.equations: list[Equation] = []
         self.build()
 
@@ -95,14 +100,36 @@ class Component:
         self.variables += [port.across, port.through]
         return port
 
-    def state(self, name: str, avoid: bool = False) -> sympy.Symbol:
-        """Declare a state; ``avoid=True`` eliminates it first when states are constrained
-        (a damper's relative position, Modelica's ``stateSelect=avoid``)."""
+    def state(self, name: str, select: str = "default") -> sympy.Symbol:
+        """Declare a state, with Modelica's state selection for constrained states.
+
+        Parameters
+        ----------
+        name : str
+        select : {"default", "avoid", "prefer", "always"}
+            ``"avoid"`` eliminates it first when states are constrained (a damper's relative
+            position), ``"prefer"`` keeps it while another state can go, ``"always"`` never
+            eliminates it (a constraint that leaves no other choice is then an error).
+        """
+        if select not in _SELECT:
+            raise ModelError(f"{self.name}: state {name!r} has select={select!r}; use one of "
+                             f"{', '.join(_SELECT)}")
         symbol = sympy.Symbol(_check_name(name, "state"))
         self.states.append(symbol)
-        if avoid:
-            self.avoid.append(symbol)
+        if select != "default":
+            self.selection[symbol] = select
         return symbol
+
+    def energy(self, kind: str, expr: Any) -> None:
+        """Declare an energy term for audits: ``"stored"`` energy, or the power
+        ``"supplied"`` to the model or ``"dissipated"`` (text or sympy, in local names;
+        ``der()`` of a port's across variable is its rate)."""
+        if kind not in ("stored", "supplied", "dissipated"):
+            raise ModelError(f"{self.name}: energy kind {kind!r} must be 'stored', 'supplied' "
+                             "or 'dissipated'")
+        if isinstance(expr, str):
+            expr = self._parse(expr, any_der=True)
+        self.energy_terms.setdefault(kind, []).append(sympy.sympify(expr))
 
     def variable(self, name: str) -> sympy.Symbol:
         """Declare an algebraic unknown."""
@@ -124,19 +151,23 @@ class Component:
     def equation(self, lhs: Any, rhs: Any = 0) -> None:
         """Add ``lhs = rhs`` (sympy), or one equation as text ``"m*der(v) = f"``."""
         if isinstance(lhs, str):
-            names = {s.name: s for s in [*self.states, *self.variables]}
-            names |= {p: sympy.Symbol(p) for p in self.parameters} | {"t": t}
-
-            def der(name: str) -> sympy.Symbol:
-                if sympy.Symbol(name) not in self.states:
-                    raise KeyError(f"der({name}): {name} is not a state of {self.name}")
-                return derivative_symbol(sympy.Symbol(name))
-
             sides = lhs.split("=")
             if len(sides) != 2:
                 raise ParseError(f"{self.name}: expected one 'lhs = rhs', got {lhs!r}")
-            lhs, rhs = (parse_expression(side, names, references={"der": der}) for side in sides)
+            lhs, rhs = (self._parse(side) for side in sides)
         self.equations.append(Equation(sympy.sympify(lhs), sympy.sympify(rhs), self.name))
+
+    def _parse(self, text: str, any_der: bool = False) -> sympy.Expr:
+        names = {s.name: s for s in [*self.states, *self.variables]}
+        names |= {p: sympy.Symbol(p) for p in self.parameters} | {"t": t}
+
+        def der(name: str) -> sympy.Symbol:
+            allowed = self.states + self.variables if any_der else self.states
+            if sympy.Symbol(name) not in allowed:
+                raise KeyError(f"der({name}): {name} is not a state of {self.name}")
+            return derivative_symbol(sympy.Symbol(name))
+
+        return parse_expression(text, names, references={"der": der})
 
     def __getattr__(self, item: str) -> Port:
         ports = self.__dict__.get("ports")
@@ -156,10 +187,11 @@ class Component:
         names: dict[sympy.Symbol, Any] = {}
         for symbol in [*self.states, *self.variables]:
             names[symbol] = out.symbol(f"{path}_{symbol.name}", f"{path}: {symbol.name}")
-        for x in self.states:
+        for x in [*self.states, *self.variables]:
             names[derivative_symbol(x)] = derivative_symbol(names[x])
-            out.eqset.states.append(names[x])
-        out.eqset.prefer_dependent += [names[x] for x in self.avoid]
+        out.eqset.states += [names[x] for x in self.states]
+        for x, select in self.selection.items():
+            getattr(out.eqset, _SELECT[select]).append(names[x])
         out.eqset.algebraic += [names[v] for v in self.variables]
         for port in self.ports.values():
             out.ports[port] = (names[port.across], names[port.through], f"{path}.{port.name}")
@@ -175,6 +207,9 @@ class Component:
                 names[local] = parse_expression(value)
             else:
                 names[local] = sympy.sympify(value)
+        for kind, exprs in self.energy_terms.items():
+            terms = out.eqset.energy.setdefault(kind, {})
+            terms[path] = sympy.Add(*exprs).xreplace(names)
         for eq in self.equations:
             local = f"{path}: {eq}"
             out.eqset.equations.append(

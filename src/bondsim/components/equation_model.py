@@ -7,6 +7,7 @@ states, as it does for bond graphs.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -21,6 +22,8 @@ from ..core.symbols import derivative_symbol, t
 from ..core.system import System
 
 __all__ = ["EquationModel", "Sorting"]
+
+_SECOND = re.compile(r"\bder\(\s*der\(\s*([A-Za-z_]\w*)\s*\)\s*\)")
 
 
 @dataclass(frozen=True)
@@ -82,7 +85,17 @@ class EquationModel:
         Output name -> expression.
     states : sequence of str, optional
         The order of the states.
+    state_select : mapping, optional
+        State name -> ``"avoid"``, ``"prefer"`` or ``"always"`` (Modelica's ``stateSelect``):
+        which states the index reduction eliminates first, keeps while it can, or never
+        eliminates.
     name : str, optional
+
+    Notes
+    -----
+    ``der(der(x))`` is the acceleration of ``x``: the velocity becomes the state ``x_dot``
+    (as in the Lagrangian front end) with ``der(x) = x_dot`` added, and velocities are
+    ordered after the other states.
 
     Examples
     --------
@@ -98,12 +111,19 @@ class EquationModel:
     Matrix([
     [(F - b*v - k*x)/m],
     [                v]])
+
+    The same with a second derivative:
+
+    >>> EquationModel("m*der(der(x)) = F - k*x - b*der(x)", inputs=["F"]).system().f
+    Matrix([
+    [                    x_dot],
+    [(F - b*x_dot - k*x)/m]])
     """
 
     def __init__(self, equations: str | Sequence[str], variables: Sequence[str] = (),
                  inputs: Sequence[str] = (), params: Mapping[str, Any] | None = None,
                  outputs: Mapping[str, Any] | None = None, states: Sequence[str] | None = None,
-                 name: str | None = None):
+                 state_select: Mapping[str, str] | None = None, name: str | None = None):
         self.name = name
         lines = equations.splitlines() if isinstance(equations, str) else list(equations)
         self._texts: list[tuple[int, str]] = []
@@ -111,6 +131,11 @@ class EquationModel:
             text = raw.split("#", 1)[0].strip()
             if text:
                 self._texts.append((number, text))
+        velocities: dict[str, int] = {}
+        for k, (number, text) in enumerate(self._texts):
+            for x in _SECOND.findall(text):
+                velocities.setdefault(x, number)
+            self._texts[k] = (number, _SECOND.sub(r"der(\1_dot)", text))
         if not self._texts:
             raise ModelError("an EquationModel needs at least one equation")
         self.variables = [sympy.Symbol(v) for v in variables]
@@ -139,6 +164,12 @@ class EquationModel:
             except ParseError as error:
                 raise ParseError(f"{error.message} in {text!r}", line=number) from None
             self.equations.append(Equation(lhs, rhs, f"line {number}: {text}"))
+        for x, number in velocities.items():
+            self.equations.append(Equation(der(x), sympy.Symbol(f"{x}_dot"),
+                                           f"line {number}: der({x}) = {x}_dot"))
+        dots = {sympy.Symbol(f"{x}_dot") for x in velocities}
+        found_states = ([x for x in found_states if x not in dots]
+                        + [x for x in found_states if x in dots])
         if states is not None:
             order = [sympy.Symbol(x) for x in states]
             if set(order) != set(found_states):
@@ -146,6 +177,16 @@ class EquationModel:
                                  f"{', '.join(s.name for s in found_states)}")
             found_states = order
         self.states = found_states
+        self.state_select: dict[sympy.Symbol, str] = {}
+        for key, select in (state_select or {}).items():
+            symbol = sympy.Symbol(key)
+            if symbol not in self.states:
+                raise ModelError(f"state_select: {key!r} is not a state; the states are "
+                                 f"{', '.join(x.name for x in self.states)}")
+            if select not in ("avoid", "prefer", "always"):
+                raise ModelError(f"state_select[{key!r}] = {select!r}; use 'avoid', "
+                                 "'prefer' or 'always'")
+            self.state_select[symbol] = select
         taken = {*self.states, *self.variables, *self.inputs, t}
         taken |= {derivative_symbol(x) for x in self.states}
         free = set().union(*(eq.residual.free_symbols for eq in self.equations))
@@ -163,9 +204,13 @@ class EquationModel:
 
     def equation_set(self) -> EquationSet:
         """The flat equation set handed to the structural engine."""
+        chosen = {kind: [x for x, s in self.state_select.items() if s == kind]
+                  for kind in ("avoid", "prefer", "always")}
         return EquationSet(states=list(self.states), algebraic=list(self.variables),
                            equations=list(self.equations), inputs=list(self.inputs),
-                           params=dict(self.params), outputs=dict(self.outputs))
+                           params=dict(self.params), outputs=dict(self.outputs),
+                           prefer_dependent=chosen["avoid"], prefer_states=chosen["prefer"],
+                           always_states=chosen["always"])
 
     def system(self) -> System:
         """The reduced model as a `System` (raises naming equations and variables when the

@@ -68,7 +68,14 @@ class EquationSet:
     outputs : dict
         Output symbol -> expression in any of the variables.
     prefer_dependent : list of sympy.Symbol
-        States to eliminate first when the states are constrained (derivative causality).
+        States to eliminate first when the states are constrained (derivative causality;
+        Modelica's ``stateSelect=avoid``).
+    prefer_states : list of sympy.Symbol
+        States to keep as long as another state can be eliminated instead
+        (``stateSelect=prefer``).
+    always_states : list of sympy.Symbol
+        States that must stay states; a constraint that leaves no other choice is an error
+        (``stateSelect=always``).
     origins : dict
         State or algebraic symbol -> what it belongs to, for messages.
     names : dict
@@ -86,6 +93,8 @@ class EquationSet:
     params: dict[sympy.Symbol, Any] = field(default_factory=dict)
     outputs: dict[sympy.Symbol, sympy.Expr] = field(default_factory=dict)
     prefer_dependent: list[sympy.Symbol] = field(default_factory=list)
+    prefer_states: list[sympy.Symbol] = field(default_factory=list)
+    always_states: list[sympy.Symbol] = field(default_factory=list)
     origins: dict[sympy.Symbol, str] = field(default_factory=dict)
     names: dict[sympy.Symbol, str] = field(default_factory=dict)
     energy: dict[str, dict[str, sympy.Expr]] = field(default_factory=dict)

@@ -333,6 +333,26 @@ def _substitute_energy(energy: dict, values: dict) -> dict:
             for kind, terms in energy.items()}
 
 
+def _energy(eqset: EquationSet, solution: dict, f: list) -> dict:
+    """The energy terms in the reduced variables. A term may hold the derivative of any
+    variable (a source's power ``F*der(s)``); it becomes the rate of that variable's solution
+    along the state equations, or NaN (unavailable) when it depends on an input."""
+    rates = dict(zip((derivative_symbol(x) for x in eqset.states), f))
+    wanted = {derivative_symbol(z): z for z in eqset.algebraic}
+    values = dict(solution)
+    for terms in eqset.energy.values():
+        for expr in terms.values():
+            for d in sympy.sympify(expr).free_symbols & wanted.keys() - values.keys():
+                h = sympy.sympify(solution.get(wanted[d], sympy.nan))
+                if h.free_symbols & set(eqset.inputs) or h.has(sympy.nan):
+                    values[d] = sympy.nan
+                    continue
+                values[d] = h.diff(eqset.time) + sum(
+                    (h.diff(x) * rates[derivative_symbol(x)] for x in eqset.states
+                     if x in h.free_symbols), sympy.S.Zero)
+    return _substitute_energy(eqset.energy, values)
+
+
 def _rate(expr: sympy.Expr, eqset: EquationSet, inputs: list, what: str,
           promoted: list) -> sympy.Expr:
     """d(expr)/dt through the derivatives the equation set knows (chain rule).
@@ -364,12 +384,24 @@ def _rate(expr: sympy.Expr, eqset: EquationSet, inputs: list, what: str,
 
 
 def _candidates(g: sympy.Expr, eqset: EquationSet, taken: list) -> list[sympy.Symbol]:
-    """States `g` could determine, the preferred (derivative-causality) first, then the
-    latest added."""
+    """States `g` could determine, in the order to try them: those to avoid (derivative
+    causality) first, then the latest added, the preferred last; never those forced to
+    stay states."""
     involved = g.free_symbols & set(eqset.states)
+    keep = set(eqset.prefer_states)
     order = [x for x in eqset.prefer_dependent if x in involved]
-    order += [x for x in reversed(eqset.states) if x in involved and x not in order]
-    return [x for x in order if x not in taken]
+    order += [x for x in reversed(eqset.states) if x in involved and x not in order
+              and x not in keep]
+    order += [x for x in reversed(eqset.states) if x in involved and x in keep
+              and x not in order]
+    return [x for x in order if x not in taken and x not in eqset.always_states]
+
+
+def _no_state_left(g: sympy.Expr, eqset: EquationSet) -> ModelError:
+    forced = sorted(x.name for x in g.free_symbols & set(eqset.always_states))
+    why = (f"; {', '.join(forced)} must stay states (always), so relax one of them"
+           if forced else "")
+    return ModelError(f"no state left to eliminate for the constraint {g} = 0{why}")
 
 
 def _contradiction(eq: Equation, g: sympy.Expr) -> ModelError:
@@ -394,7 +426,7 @@ def _solve_sequentially(constraints, eqset: EquationSet):
         if not candidates:
             if not g.free_symbols & set(eqset.states):
                 raise _contradiction(eq, g)
-            return None, None
+            raise _no_state_left(g, eqset)  # every state involved must stay one
         for x in candidates:
             slope = g.diff(x)
             if slope != 0 and x not in slope.free_symbols:
@@ -413,7 +445,7 @@ def _choose_states(constraints, eqset: EquationSet, states: set) -> list[sympy.S
             raise _contradiction(eq, g)
         candidates = _candidates(g, eqset, chosen)
         if not candidates:
-            raise ModelError(f"no state left to eliminate for the constraint {g} = 0")
+            raise _no_state_left(g, eqset)
         chosen.append(candidates[0])
     return chosen
 
@@ -479,6 +511,7 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
         outputs={y: sympy.sympify(e).xreplace(dependent) for y, e in eqset.outputs.items()},
         energy=_substitute_energy(eqset.energy, dependent),
         prefer_dependent=[x for x in eqset.prefer_dependent if x not in chosen],
+        prefer_states=[x for x in eqset.prefer_states if x not in chosen],
     )
     return reduced, dependent
 
@@ -583,7 +616,7 @@ def reduce(eqset: EquationSet, name: str | None = None,
     solution, algebraic, residuals = _solve_blocks(eqset, structure)
     f = [solution.get(derivative_symbol(x), derivative_symbol(x)) for x in eqset.states]
     g = [sympy.sympify(expr).xreplace(solution) for expr in eqset.outputs.values()]
-    energy = _substitute_energy(eqset.energy, solution)
+    energy = _energy(eqset, solution, f)
     allowed = set(eqset.states) | set(eqset.inputs) | set(eqset.params) | {eqset.time}
     allowed |= set(algebraic)
     for what, exprs in (("state equations", f), ("outputs", g), ("residuals", residuals)):

@@ -134,7 +134,7 @@ class EMF(_TwoPin):
     def build(self) -> None:
         v, i = self.pins()
         flange = self.add_port("flange", ROTATIONAL)
-        phi, w = self.state("phi", avoid=True), self.variable("w")
+        phi, w = self.state("phi", select="avoid"), self.variable("w")
         psi = self.param("psi")
         self.equation(flange.phi, phi)
         self.equation(w, self.der(phi))

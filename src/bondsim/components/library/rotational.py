@@ -17,7 +17,8 @@ class _Compliant(Component):
     def compliant(self, phi_rel_is_state: bool = False):
         a = self.add_port("flange_a", ROTATIONAL)
         b = self.add_port("flange_b", ROTATIONAL)
-        rel = self.state("phi_rel", avoid=True) if phi_rel_is_state else self.variable("phi_rel")
+        rel = (self.state("phi_rel", select="avoid") if phi_rel_is_state
+               else self.variable("phi_rel"))
         tau = self.variable("tau")
         self.equation(rel, b.phi - a.phi)
         self.equation(b.tau, tau)
@@ -67,8 +68,8 @@ class Damper(_Compliant):
 
     Examples
     --------
-    >>> Damper("bearing", d=0.1).avoid
-    [phi_rel]
+    >>> Damper("bearing", d=0.1).selection
+    {phi_rel: 'avoid'}
     """
 
     parameters = {"d": 1.0}

@@ -17,7 +17,7 @@ class _Compliant(Component):
     def compliant(self, s_rel_is_state: bool = False):
         a = self.add_port("flange_a", TRANSLATIONAL)
         b = self.add_port("flange_b", TRANSLATIONAL)
-        s_rel = self.state("s_rel", avoid=True) if s_rel_is_state else self.variable("s_rel")
+        s_rel = self.state("s_rel", select="avoid") if s_rel_is_state else self.variable("s_rel")
         f = self.variable("f")
         self.equation(s_rel, b.s - a.s)
         self.equation(b.f, f)
@@ -68,8 +68,8 @@ class Damper(_Compliant):
 
     Examples
     --------
-    >>> Damper("b1", d=0.5).avoid
-    [s_rel]
+    >>> Damper("b1", d=0.5).selection
+    {s_rel: 'avoid'}
     """
 
     parameters = {"d": 1.0}
