@@ -149,8 +149,12 @@ def test_dae_with_a_nonlinear_resistor_runs_on_ida():
                        z0={"e_valve": 0.5})
     assert res["e_valve"][0] == pytest.approx(1.0, rel=1e-6)  # consistent initialization
     assert res["p_L"][-1] == pytest.approx(0.5 * 2.0, rel=1e-6)
-    with pytest.raises(bs.ModelError, match="method='IDA'"):
-        sys.simulate(1, method="LSODA", params={"Cd": 0.5, "L": 1.0})
+    for method in ("LSODA", "CVODE"):  # Newton on the residual at every evaluation
+        other = sys.simulate(20, x0={"p_L": 0.5}, inputs={"P": 4.0}, method=method,
+                             params={"Cd": 0.5, "L": 1.0}, z0={"e_valve": 0.5})
+        np.testing.assert_allclose(other["e_valve"][0], 1.0, rtol=1e-12)
+        np.testing.assert_allclose(other.x, np.interp(other.t, res.t, res["p_L"])[None],
+                                   rtol=1e-5)
 
 
 def test_result_access_table_and_plot(rc):

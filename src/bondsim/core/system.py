@@ -303,12 +303,15 @@ class System:
         method : str, optional
             ``RK45``, ``RK23``, ``DOP853``, ``Radau``, ``BDF``, ``LSODA`` (scipy; the default
             for ODEs), ``CVODE`` or ``IDA`` (SUNDIALS, the ``[dae]`` extra; IDA is the default
-            and the only choice for models with algebraic variables).
+            for models with algebraic variables). With any method but IDA, the algebraic
+            variables are solved from the residuals by Newton's method at every evaluation
+            (the model must be index 1, as `reduce` leaves it).
         rtol, atol, max_step : float
         events : list of `bondsim.Event`, optional
             Zero crossings that stop the run or reset states.
         z0 : mapping or sequence, optional
-            Initial guess of the algebraic variables (IDA makes them consistent).
+            Initial guess of the algebraic variables (IDA makes them consistent; Newton
+            starts from it).
         backend : {"python", "numba"}
             Generated Python code (default), or the same compiled by numba (``[fast]``).
 

@@ -16,12 +16,12 @@ import numpy as np
 import sympy
 from sympy.printing.pycode import PythonCodePrinter
 
-from ..core.errors import ModelError
+from ..core.errors import ModelError, SimulationError
 from ..core.expressions import as_expression
 from ..core.symbols import resolve_values
 from ..core.system import System, _jacobian
 
-__all__ = ["CompiledSystem", "compile_system"]
+__all__ = ["CompiledSystem", "NewtonODE", "compile_system"]
 
 _SPARSE_FROM = 100  # states from which the Jacobian is handed over sparse
 
@@ -110,10 +110,16 @@ class CompiledSystem:
         entries = sorted(jac.todok().items(), key=lambda kv: (kv[0][1], kv[0][0]))  # by column
         self.jac_pattern = (np.array([i for (i, _), _ in entries], dtype=int),
                             np.array([j for (_, j), _ in entries], dtype=int))
+        n = self.n_states
+        # the block dr/dz alone, for Newton on the residuals
+        block = [((i - n, j - n), v) for (i, j), v in entries if i >= n and j >= n]
+        self.newton_pattern = (np.array([i for (i, _), _ in block], dtype=int),
+                               np.array([j for (_, j), _ in block], dtype=int))
         self.source = "\n\n".join([
             function("_rhs", list(system.f)),
             function("_residuals", list(system.residuals)),
             function("_jac", [v for _, v in entries]),
+            function("_residuals_jac", [v for _, v in block]),
             function("_outputs", list(system.g)),
         ])
         self._load()
@@ -128,6 +134,7 @@ class CompiledSystem:
         namespace = self._exec(self.source)
         self._rhs, self._residuals = namespace["_rhs"], namespace["_residuals"]
         self._jac, self._outputs = namespace["_jac"], namespace["_outputs"]
+        self._residuals_jac = namespace["_residuals_jac"]
 
     def _exec(self, source: str) -> dict[str, Any]:
         namespace: dict[str, Any] = {"math": math, "numpy": np}
@@ -152,7 +159,7 @@ class CompiledSystem:
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        for key in ("_rhs", "_residuals", "_jac", "_outputs"):
+        for key in ("_rhs", "_residuals", "_jac", "_residuals_jac", "_outputs"):
             del state[key]
         return state
 
@@ -228,8 +235,111 @@ class CompiledSystem:
         dense[rows, cols] = values
         return dense
 
+    def solve_algebraic(self, t: float, x: np.ndarray, u, p, tol: float = 1e-12,
+                        max_iterations: int = 50) -> np.ndarray:
+        """The algebraic variables that make the residuals vanish, by Newton's method.
+
+        Parameters
+        ----------
+        x : ndarray
+            The states followed by a first guess of the algebraic variables.
+
+        Returns
+        -------
+        ndarray
+            The algebraic variables.
+
+        Raises
+        ------
+        SimulationError
+            When Newton's method does not converge (a singular or badly started loop).
+
+        Examples
+        --------
+        A loop torn at ``z`` with ``z**3 + z = x``:
+
+        >>> x, z = sympy.symbols("x z")
+        >>> system = System([x], [-z], algebraic=[z], residuals=[z**3 + z - x])
+        >>> CompiledSystem(system).solve_algebraic(0.0, np.array([10.0, 0.0]), [], [])
+        array([2.])
+        """
+        n, m = self.n_states, self.n_algebraic
+        y = np.array(x, dtype=float)
+        rows, cols = self.newton_pattern
+        for _ in range(max_iterations):
+            r = self.residuals(t, y, u, p)
+            jac = np.zeros((m, m))
+            jac[rows, cols] = self._residuals_jac(t, *self._args(y, u, p))
+            try:
+                step = np.linalg.solve(jac, r)
+            except np.linalg.LinAlgError:
+                raise SimulationError(
+                    f"Newton on the algebraic variables {', '.join(map(str, self.algebraic))} "
+                    f"met a singular Jacobian at t = {t:g}"
+                ) from None
+            y[n:] -= step
+            if np.all(np.abs(step) <= tol * (1.0 + np.abs(y[n:]))):
+                return y[n:]
+        raise SimulationError(
+            f"Newton on the algebraic variables {', '.join(map(str, self.algebraic))} did not "
+            f"converge at t = {t:g} (residual {np.max(np.abs(r)):.3g}); give z0= a better guess"
+        )
+
     def outputs(self, t: float, x: np.ndarray, u, p) -> np.ndarray:
         return np.array(self._outputs(t, *self._args(x, u, p)), dtype=float)
+
+
+class NewtonODE:
+    """A compiled index-1 DAE seen as an ODE in its states: at every evaluation the
+    algebraic variables (the torn unknowns of nonlinear loops, dummy derivatives) are found
+    by Newton's method on the residuals, started from their last values.
+
+    It offers what the solvers use of `CompiledSystem` (``rhs``, ``jac``, ``sparse``,
+    ``n_states``), so any ODE method integrates a DAE.
+
+    Parameters
+    ----------
+    compiled : CompiledSystem
+    z0 : array_like
+        The first guess of the algebraic variables.
+
+    Examples
+    --------
+    >>> x, z = sympy.symbols("x z")
+    >>> ode = NewtonODE(CompiledSystem(System([x], [-z], algebraic=[z],
+    ...                                        residuals=[z**3 + z - x])), [0.0])
+    >>> ode.rhs(0.0, np.array([10.0]), [], [])
+    array([-2.])
+    """
+
+    n_algebraic = 0
+
+    def __init__(self, compiled: CompiledSystem, z0: Sequence[float]):
+        self.compiled = compiled
+        self.n_states = compiled.n_states
+        self.sparse = compiled.sparse
+        self.guess = np.array(z0, dtype=float)
+
+    def full(self, t: float, x: np.ndarray, u, p) -> np.ndarray:
+        """States followed by the algebraic variables that satisfy the residuals."""
+        y = np.concatenate([np.asarray(x, dtype=float)[: self.n_states], self.guess])
+        self.guess = self.compiled.solve_algebraic(t, y, u, p)
+        y[self.n_states:] = self.guess
+        return y
+
+    def rhs(self, t: float, x: np.ndarray, u, p) -> np.ndarray:
+        return self.compiled.rhs(t, self.full(t, x, u, p), u, p)
+
+    def jac(self, t: float, x: np.ndarray, u, p, sparse: bool | None = None):
+        """``f_x - f_z r_z^-1 r_x``: the Jacobian of the state equations along the residuals."""
+        n = self.n_states
+        whole = self.compiled.jac(t, self.full(t, x, u, p), u, p, sparse=False)
+        jac = whole[:n, :n] - whole[:n, n:] @ np.linalg.solve(whole[n:, n:], whole[n:, :n])
+        if self.sparse if sparse is None else sparse:
+            from scipy.sparse import csc_matrix
+
+            return csc_matrix(jac)
+        return jac
 
 
 def compile_system(system: System, backend: str = "python") -> CompiledSystem:

@@ -12,7 +12,7 @@ import numpy as np
 from ..core.errors import ModelError, SimulationError
 from ..core.symbols import resolve_values
 from ..core.system import System
-from .compiled import CompiledSystem, compile_system
+from .compiled import CompiledSystem, NewtonODE, compile_system
 from .events import compile_events
 from .result import SimResult
 
@@ -78,11 +78,6 @@ def simulate(
         method = "IDA" if system.is_dae else "LSODA"
     if method not in METHODS:
         raise ModelError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
-    if system.is_dae and method != "IDA":
-        raise ModelError(
-            f"the model keeps algebraic variables ({', '.join(map(str, system.algebraic))}); "
-            "simulate it with method='IDA' (pip install 'bondsim[dae]')"
-        )
     times = _times(t)
     compiled = compile_system(system, backend)
     p = compiled.parameters(params)
@@ -95,13 +90,18 @@ def simulate(
     u, breakpoints = _input_function(system, inputs)
     compiled_events = compile_events(events, system, compiled)
     runner = _run_scipy if method in SCIPY_METHODS else _run_sundials
+    model, y_now = compiled, np.concatenate([x, z])
+    if system.is_dae and method != "IDA":  # ODE methods: Newton on the residuals
+        model, y_now = NewtonODE(compiled, z), x
+        compiled_events = [(spec, *_along_residuals(model, condition, reset))
+                           for spec, condition, reset in compiled_events]
 
     start = time.perf_counter()
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "steps": 0, "rejected": None, "events": 0}
     # Integrate piecewise, from breakpoint to breakpoint of the inputs, restarting after every
     # event that resets states.
     edges = [b for b in breakpoints if times[0] < b < times[-1]] + [times[-1]]
-    t_now, y_now = times[0], np.concatenate([x, z])
+    t_now = times[0]
     out_t: list = []
     out_y: list = []
     log: list = []
@@ -110,7 +110,7 @@ def simulate(
         while status == 0 and t_now < edge:
             segment = times[(times > t_now) & (times <= edge)]
             seg_t, seg_y, t_now, y_end, event, passing = runner(
-                compiled, method, t_now, edge, y_now, segment, u, p, rtol, atol, max_step,
+                model, method, t_now, edge, y_now, segment, u, p, rtol, atol, max_step,
                 compiled_events, stats,
             )
             first = 0 if not out_t else 1  # each segment repeats its starting point
@@ -129,15 +129,32 @@ def simulate(
                 status, message = 1, f"stopped after {_MAX_EVENTS} events"
                 warnings.warn(message, stacklevel=3)
             else:
-                y_now[: compiled.n_states] = reset(t_now, y_now, u(t_now), p)
+                y_now[: compiled.n_states] = reset(t_now, y_now, u(t_now), p)[: compiled.n_states]
         if status:
             break
     stats["events"] = len(log)
     if method in SUNDIALS_METHODS:
         stats["steps"] = stats["nlu"] = None  # scikit-sundae does not report them
     stats["wall_time"] = time.perf_counter() - start
+    if model is not compiled:
+        model.guess = z
+        out_y = [model.full(tk, yk, u(tk), p) for tk, yk in zip(out_t, out_y)]
     return _result(system, compiled, np.array(out_t), np.array(out_y), u, p, status,
                    message, stats, log)
+
+
+def _along_residuals(model: NewtonODE, condition, reset):
+    """An event's condition and reset for the states alone, the algebraic variables solved."""
+    def along(t, x, u, p):
+        return condition(t, model.full(t, x, u, p), u, p)
+
+    if reset is None:
+        return along, None
+
+    def reset_states(t, x, u, p):
+        return reset(t, model.full(t, x, u, p), u, p)[: model.n_states]
+
+    return along, reset_states
 
 
 def _result(system, compiled: CompiledSystem, t, y, u, p, status, message, stats, log):
@@ -235,12 +252,9 @@ def _run_sundials(compiled, method, t0, t1, y0, segment, u, p, rtol, atol, max_s
             stats["nfev"] += 1
             yp[:] = compiled.rhs(t, np.asarray(y), u(t), p)
 
-        rows, cols = compiled.jac_pattern
-
         def jacfn(t, y, yp, JJ):
             stats["njev"] += 1
-            JJ[:, :] = 0.0
-            JJ[rows, cols] = compiled.jac_values(t, np.asarray(y), u(t), p)
+            JJ[:, :] = compiled.jac(t, np.asarray(y), u(t), p, sparse=False)
 
         sol = cvode.CVODE(rhsfn, jacfn=jacfn, **options).solve(times, y0)
     else:
