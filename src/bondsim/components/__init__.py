@@ -4,10 +4,11 @@ from .equation_model import EquationModel, Sorting
 
 __all__ = ["EquationModel", "Sorting"]
 
-from . import library  # noqa: E402
+from . import library, planar  # noqa: E402
 from .component import Component, Model, connect  # noqa: E402
 from .connectors import (  # noqa: E402
     ELECTRICAL,
+    FRAME,
     HYDRAULIC,
     ROTATIONAL,
     THERMAL,
@@ -16,5 +17,8 @@ from .connectors import (  # noqa: E402
     Port,
 )
 
+from .bondgraph import BondGraphComponent  # noqa: E402
+
+__all__ += ["BondGraphComponent"]
 __all__ += ["Component", "Model", "connect", "ConnectorType", "Port", "TRANSLATIONAL",
-            "ROTATIONAL", "ELECTRICAL", "HYDRAULIC", "THERMAL", "library"]
+            "ROTATIONAL", "ELECTRICAL", "HYDRAULIC", "THERMAL", "FRAME", "library", "planar"]

@@ -40,7 +40,8 @@ class Component:
     """A named model part with ports, parameters and its own acausal equations.
 
     Subclasses list their `parameters` (name -> default; a default of ``None`` has no value)
-    and `signals` (parameters that become an input named after the component when not given),
+    and `signals` (parameters that become an input when not given: named after the component,
+    or ``<component>_<parameter>`` when it has several signals),
     and write `build`, which declares ports and variables and adds equations.
 
     Parameters
@@ -97,7 +98,7 @@ class Component:
         """Declare a port; its variables become unknowns of the component."""
         port = Port(self, _check_name(name, "port"), kind)
         self.ports[name] = port
-        self.variables += [port.across, port.through]
+        self.variables += list(port.variables.values())
         return port
 
     def state(self, name: str, select: str = "default") -> sympy.Symbol:
@@ -194,11 +195,13 @@ class Component:
             getattr(out.eqset, _SELECT[select]).append(names[x])
         out.eqset.algebraic += [names[v] for v in self.variables]
         for port in self.ports.values():
-            out.ports[port] = (names[port.across], names[port.through], f"{path}.{port.name}")
+            pairs = tuple((names[a], names[f]) for a, f in port.pairs)
+            out.ports[port] = (pairs, f"{path}.{port.name}")
         for key, value in self.values.items():
             local = sympy.Symbol(key)
             if value is None and key in self.signals:
-                names[local] = out.symbol(path, f"{path}: input {key}")
+                name = path if len(self.signals) == 1 else f"{path}_{key}"
+                names[local] = out.symbol(name, f"{path}: input {key}")
                 out.eqset.inputs.append(names[local])
             elif value is None or isinstance(value, (int, float, sympy.Number)):
                 names[local] = out.symbol(f"{path}_{key}", f"{path}: parameter {key}")
@@ -221,7 +224,8 @@ class _Flat:
 
     def __init__(self) -> None:
         self.eqset = EquationSet([], [], [])
-        self.ports: dict[Port, tuple[sympy.Symbol, sympy.Symbol, str]] = {}
+        # port -> its (across, through) pairs in flattened names, and its path
+        self.ports: dict[Port, tuple[tuple[tuple[sympy.Symbol, sympy.Symbol], ...], str]] = {}
         self.connections: list[tuple[Port, Port]] = []
         self.taken: dict[str, str] = {"t": "time"}
 
@@ -363,15 +367,19 @@ class Model:
         for p in out.ports:
             sets.setdefault(find(p), []).append(p)
         for group in sets.values():
-            first, *others = (out.ports[p] for p in group)
-            if not others:  # floating: its through variable is left for the engine to report
-                out.eqset.origins[first[1]] = f"port {first[2]}, not connected"
+            members = [out.ports[p] for p in group]
+            if len(members) == 1:  # floating: its through variables are left for the engine
+                pairs, where = members[0]
+                for _, through in pairs:
+                    out.eqset.origins[through] = f"port {where}, not connected"
                 continue
-            where = f"connect({', '.join(x[2] for x in (first, *others))})"
-            for other in others:
-                out.eqset.equations.append(Equation(other[0], first[0], where))
-            out.eqset.equations.append(
-                Equation(sympy.Add(*(x[1] for x in (first, *others))), sympy.S.Zero, where))
+            where = f"connect({', '.join(label for _, label in members)})"
+            for k, (across, _) in enumerate(members[0][0]):
+                for pairs, _ in members[1:]:
+                    out.eqset.equations.append(Equation(pairs[k][0], across, where))
+                out.eqset.equations.append(
+                    Equation(sympy.Add(*(pairs[k][1] for pairs, _ in members)), sympy.S.Zero,
+                             where))
         eqset = out.eqset
         taken = {*eqset.states, *eqset.algebraic, *eqset.inputs, t}
         taken |= {derivative_symbol(x) for x in eqset.states}
