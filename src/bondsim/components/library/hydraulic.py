@@ -1,7 +1,8 @@
 """Hydraulic components: ports carry pressure ``p`` and volume flow ``q`` (into the port).
 
 Pressures are gauge pressures (relative to ambient); two-port components have the pressure
-drop ``dp = a.p - b.p`` and the flow ``q`` from ``a`` to ``b``.
+drop ``dp = a.p - b.p`` and the flow ``q`` from ``a`` to ``b``. Every component declares its
+energy terms (hydraulic energy ``p*dV``) for ``SimulationResult.energy_balance``.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ class Volume(Component):
         p = self.state("p")
         self.equation(port.p, p)
         self.equation(self.param("C") * self.der(p), port.q)
+        self.energy("stored", "C*p**2/2")
 
 
 class Tank(Component):
@@ -61,6 +63,7 @@ class Tank(Component):
         h = self.state("h")
         self.equation(port.p, self.param("rho") * self.param("g") * h)
         self.equation(self.param("A") * self.der(h), port.q)
+        self.energy("stored", "rho*g*A*h**2/2")
 
 
 class Orifice(_TwoPort):
@@ -77,6 +80,7 @@ class Orifice(_TwoPort):
     def build(self) -> None:
         dp, q = self.ends()
         self.equation(q, self.param("Cd") * sympy.sign(dp) * sympy.sqrt(sympy.Abs(dp)))
+        self.energy("dissipated", "dp*q")
 
 
 class LinearOrifice(_TwoPort):
@@ -93,6 +97,7 @@ class LinearOrifice(_TwoPort):
     def build(self) -> None:
         dp, q = self.ends()
         self.equation(dp, self.param("R") * q)
+        self.energy("dissipated", "R*q**2")
 
 
 class PipeInertance(_TwoPort):
@@ -109,6 +114,7 @@ class PipeInertance(_TwoPort):
     def build(self) -> None:
         dp, q = self.ends(q_is_state=True)
         self.equation(self.param("I") * self.der(q), dp)
+        self.energy("stored", "I*q**2/2")
 
 
 class FixedPressure(Component):
@@ -124,6 +130,7 @@ class FixedPressure(Component):
 
     def build(self) -> None:
         self.equation(self.add_port("port", HYDRAULIC).p, self.param("p0"))
+        self.energy("supplied", "-p0*port_q")
 
 
 class PressureSource(Component):
@@ -140,6 +147,7 @@ class PressureSource(Component):
 
     def build(self) -> None:
         self.equation(self.add_port("port", HYDRAULIC).p, self.param("P"))
+        self.energy("supplied", "-P*port_q")
 
 
 class FlowSource(Component):
@@ -157,3 +165,4 @@ class FlowSource(Component):
 
     def build(self) -> None:
         self.equation(self.add_port("port", HYDRAULIC).q, -self.param("Q"))
+        self.energy("supplied", "Q*port_p")

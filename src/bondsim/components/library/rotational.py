@@ -1,6 +1,7 @@
 """Rotational mechanics: flanges carry angle ``phi`` and torque ``tau``.
 
 A flange torque is the torque the connection exerts *on* the component, positive along ``phi``.
+Every component declares its energy terms for ``SimulationResult.energy_balance``.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ class Inertia(Component):
         self.equation(b.phi, phi)
         self.equation(self.der(phi), w)
         self.equation(self.param("J") * self.der(w), a.tau + b.tau)
+        self.energy("stored", "J*w**2/2")
 
 
 class Spring(_Compliant):
@@ -61,6 +63,7 @@ class Spring(_Compliant):
     def build(self) -> None:
         rel, tau = self.compliant()
         self.equation(tau, self.param("c") * (rel - self.param("phi_rel0")))
+        self.energy("stored", "c*(phi_rel - phi_rel0)**2/2")
 
 
 class Damper(_Compliant):
@@ -77,6 +80,7 @@ class Damper(_Compliant):
     def build(self) -> None:
         rel, tau = self.compliant(phi_rel_is_state=True)
         self.equation(tau, self.param("d") * self.der(rel))
+        self.energy("dissipated", "d*der(phi_rel)**2")
 
 
 class Fixed(Component):
@@ -108,6 +112,7 @@ class Torque(Component):
 
     def build(self) -> None:
         self.equation(self.add_port("flange", ROTATIONAL).tau, -self.param("tau"))
+        self.energy("supplied", "tau*der(flange_phi)")
 
 
 class IdealGear(Component):

@@ -1,4 +1,9 @@
-"""Heat transfer components: ports carry temperature ``T`` and heat flow ``Q`` (into the port)."""
+"""Heat transfer components: ports carry temperature ``T`` and heat flow ``Q`` (into the port).
+
+Heat is energy: a heat capacity stores ``C*T`` and sources and reservoirs supply heat flows,
+while conduction only moves heat (nothing is dissipated), for
+``SimulationResult.energy_balance``.
+"""
 
 from __future__ import annotations
 
@@ -24,6 +29,7 @@ class HeatCapacitor(Component):
         T = self.state("T")
         self.equation(port.T, T)
         self.equation(self.param("C") * self.der(T), port.Q)
+        self.energy("stored", "C*T")
 
 
 class ThermalConductor(Component):
@@ -59,6 +65,7 @@ class FixedTemperature(Component):
 
     def build(self) -> None:
         self.equation(self.add_port("port", THERMAL).T, self.param("T0"))
+        self.energy("supplied", "-port_Q")
 
 
 class HeatFlowSource(Component):
@@ -76,3 +83,4 @@ class HeatFlowSource(Component):
 
     def build(self) -> None:
         self.equation(self.add_port("port", THERMAL).Q, -self.param("Q"))
+        self.energy("supplied", "Q")

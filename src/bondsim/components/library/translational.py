@@ -1,6 +1,11 @@
 """Translational mechanics: flanges carry position ``s`` and force ``f`` (Modelica's choice).
 
 A flange force is the force the connection exerts *on* the component, positive along ``s``.
+Ropes are 1-D too: a rope end's position is measured along the rope towards what holds it
+(upwards for a rope hanging from a pulley or drum), and its tension is ``-f``.
+
+Every component declares its energy terms (stored energy, supplied and dissipated power) for
+``SimulationResult.energy_balance``.
 """
 
 from __future__ import annotations
@@ -8,7 +13,8 @@ from __future__ import annotations
 from ..component import Component
 from ..connectors import ROTATIONAL, TRANSLATIONAL
 
-__all__ = ["Mass", "Spring", "Damper", "Fixed", "Force", "RackAndPinion"]
+__all__ = ["Mass", "Spring", "Damper", "Fixed", "Force", "Weight", "RackAndPinion", "RopeDrum",
+           "Pulley"]
 
 
 class _Compliant(Component):
@@ -44,6 +50,7 @@ class Mass(Component):
         self.equation(b.s, s)
         self.equation(self.der(s), v)
         self.equation(self.param("m") * self.der(v), a.f + b.f)
+        self.energy("stored", "m*v**2/2")
 
 
 class Spring(_Compliant):
@@ -60,6 +67,7 @@ class Spring(_Compliant):
     def build(self) -> None:
         s_rel, f = self.compliant()
         self.equation(f, self.param("c") * (s_rel - self.param("s_rel0")))
+        self.energy("stored", "c*(s_rel - s_rel0)**2/2")
 
 
 class Damper(_Compliant):
@@ -77,6 +85,7 @@ class Damper(_Compliant):
     def build(self) -> None:
         s_rel, f = self.compliant(s_rel_is_state=True)
         self.equation(f, self.param("d") * self.der(s_rel))
+        self.energy("dissipated", "d*der(s_rel)**2")
 
 
 class Fixed(Component):
@@ -109,6 +118,27 @@ class Force(Component):
 
     def build(self) -> None:
         self.equation(self.add_port("flange", TRANSLATIONAL).f, -self.param("F"))
+        self.energy("supplied", "F*der(flange_s)")
+
+
+class Weight(Component):
+    """The weight ``m*g`` of a body on a vertical axis (``s`` pointing up): a force ``-m*g``
+    on its flange, with the potential energy ``m*g*s`` as stored energy.
+
+    Give it the same mass as the body it hangs on, e.g. ``Mass("m1", m="m1")`` and
+    ``Weight("G1", m="m1")``.
+
+    Examples
+    --------
+    >>> [str(eq) for eq in Weight("G1", m="m1").equations]
+    ['flange_f = g*m']
+    """
+
+    parameters = {"m": 1.0, "g": 9.81}
+
+    def build(self) -> None:
+        self.equation(self.add_port("flange", TRANSLATIONAL).f, self.param("m") * self.param("g"))
+        self.energy("stored", "m*g*flange_s")
 
 
 class RackAndPinion(Component):
@@ -129,3 +159,80 @@ class RackAndPinion(Component):
         r = self.param("r")
         self.equation(tra.s, r * rot.phi)
         self.equation(rot.tau + r * tra.f, 0)
+
+
+class RopeDrum(Component):
+    """An ideal drum of radius ``r`` winding a rope: turning the drum by ``phi`` hauls the rope
+    end in by ``r*phi`` (``rope.s = r*flange.phi``), and the rope tension loads the drum,
+    ``flange.tau = r*tension`` with ``tension = -rope.f`` (lossless; put the drum's inertia
+    on its flange).
+
+    Examples
+    --------
+    A winch of inertia J lifting a mass m: the drum accelerates at
+    ``(tau - m*g*r)/(J + m*r**2)``.
+
+    >>> import sympy
+    >>> from bondsim.components import Model
+    >>> from bondsim.components.library.rotational import Inertia, Torque
+    >>> winch = Model("winch")
+    >>> motor, drum_J, drum, load, weight = winch.add(
+    ...     Torque("motor", tau="tau"), Inertia("J", J="J"), RopeDrum("drum", r="r"),
+    ...     Mass("load", m="m"), Weight("G", m="m", g="g"))
+    >>> winch.connect(motor.flange, drum_J.flange_a)
+    >>> winch.connect(drum_J.flange_b, drum.flange)
+    >>> winch.connect(drum.rope, load.flange_b)
+    >>> winch.connect(load.flange_a, weight.flange)
+    >>> system = winch.system()
+    >>> sympy.simplify(system.f[list(system.states).index(sympy.Symbol("J_w"))])
+    (-g*m*r + tau)/(J + m*r**2)
+    """
+
+    parameters = {"r": 1.0}
+
+    def build(self) -> None:
+        flange = self.add_port("flange", ROTATIONAL)
+        rope = self.add_port("rope", TRANSLATIONAL)
+        tension = self.variable("tension")
+        self.equation(rope.s, self.param("r") * flange.phi)
+        self.equation(tension, -rope.f)
+        self.equation(flange.tau, self.param("r") * tension)
+
+
+class Pulley(Component):
+    """A fixed pulley of radius ``r`` redirecting a rope from end ``rope_a`` to ``rope_b``.
+
+    Both ends' positions are measured along their strands towards the pulley (upwards for
+    hanging strands), so hauling in one end pays out the other: ``rope_a.s + rope_b.s = -l``
+    (``l`` the hanging length of rope). The tensions ``tension_a = -rope_a.f`` and
+    ``tension_b = -rope_b.f`` are positive when the rope pulls.
+
+    With ``J = 0`` (the default) the pulley is massless and frictionless: both tensions are
+    equal. Otherwise it turns by ``phi`` (state ``<name>_phi``, ``<name>_w``) with
+    ``rope_a.s = r*phi`` and ``J*der(w) = r*(tension_b - tension_a)``.
+
+    Examples
+    --------
+    >>> Pulley("ideal").states, Pulley("wheel", r=0.1, J=0.02).states
+    ([], [phi, w])
+    """
+
+    parameters = {"r": 1.0, "J": 0.0, "l": 0.0}
+
+    def build(self) -> None:
+        a = self.add_port("rope_a", TRANSLATIONAL)
+        b = self.add_port("rope_b", TRANSLATIONAL)
+        tension_a, tension_b = self.variable("tension_a"), self.variable("tension_b")
+        self.equation(tension_a, -a.f)
+        self.equation(tension_b, -b.f)
+        self.equation(a.s + b.s, -self.param("l"))
+        inertia = self.values["J"]
+        if isinstance(inertia, (int, float)) and inertia == 0:
+            self.equation(tension_a, tension_b)
+            return
+        phi, w = self.state("phi"), self.state("w")
+        r = self.param("r")
+        self.equation(a.s, r * phi)
+        self.equation(self.der(phi), w)
+        self.equation(self.param("J") * self.der(w), r * (tension_b - tension_a))
+        self.energy("stored", "J*w**2/2")
