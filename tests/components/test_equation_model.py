@@ -26,8 +26,15 @@ def test_rack_and_pinion_structural_singularity_is_reduced_to_order_two():
     expected = (T - (B1 + B3 * r**2) * w - k2 * r**2 * theta) / (J2 + m * r**2)
     assert sp.simplify(system.f[0] - expected) == 0
     assert system.dependent == {sp.Symbol("x"): r * theta, sp.Symbol("v"): r * w}
-    assert sorting.constrained == ("x = r*theta",)
-    assert "model order: 2" in str(sorting)
+    # round 1 differentiates the rolling condition, round 2 the rack's velocity law
+    assert sorting.constrained == ("x = r*theta", "der(x) = v")
+    x, v = sp.symbols("x v")
+    assert [(step.states, step.eliminated) for step in sorting.reductions] == [
+        ((x,), True), ((v,), True)]
+    assert [step.dummy_derivatives for step in sorting.reductions] == [
+        (bs.core.symbols.derivative_symbol(x),), (bs.core.symbols.derivative_symbol(v),)]
+    report = str(sorting)
+    assert "dummy derivatives: dx/dt" in report and "model order: 2" in report
 
 
 def test_each_equation_is_solved_for_its_textbook_variable():

@@ -50,7 +50,7 @@ def model():
 def test_the_rolling_constraint_is_found_and_differentiated_leaving_order_four():
     sorting = model().sorting()
     assert len(model().equations) == 16
-    assert sorting.constrained == ("x = r*theta2",)
+    assert sorting.constrained[0] == "x = r*theta2"  # then its rate, round 2
     assert sorting.order == 4
     assert set(sorting.system.states) == {theta1, theta2, w1, w2}
     dependent = sorting.system.dependent

@@ -16,11 +16,11 @@ import sympy
 from ..core.equations import Equation, EquationSet
 from ..core.errors import ModelError, ParseError
 from ..core.expressions import parse_expression
-from ..core.structure import analyze, reduce, reduce_structure
+from ..core.structure import reduce
 from ..core.symbols import derivative_symbol, t
 from ..core.system import System
 from .connectors import ConnectorType, Port, check_compatible
-from .equation_model import Sorting
+from .equation_model import Sorting, sort_equations
 
 __all__ = ["Component", "Model", "connect"]
 
@@ -413,20 +413,9 @@ class Model:
         >>> model.connect(F.flange, m1.flange_a); model.connect(m1.flange_b, m2.flange_a)
         >>> model.connect(m2.flange_b, k.flange_a); model.connect(k.flange_b, wall.flange)
         >>> sorting = model.sorting()
-        >>> sorting.order, sorting.constrained, sorting.system.states
-        (2, ('m2_flange_a_s = m1_flange_b_s',), [m1_s, m1_v])
+        >>> sorting.order, sorting.system.states
+        (2, [m1_s, m1_v])
+        >>> sorting.constrained  # the position constraint, then the rate law it implies
+        ('m2_flange_a_s = m1_flange_b_s', 'dm2_s/dt = m2_v')
         """
-        eqset = self.equation_set()
-        first = analyze(eqset)
-        constrained = tuple(str(eqset.equations[i]) for i in first.unmatched_equations)
-        reduced, structure, _ = reduce_structure(eqset, first)
-        assignments, loops = [], []
-        for block in structure.blocks:
-            label = ""
-            if block.is_loop:
-                loops.append(tuple(v.name for v in block.unknowns))
-                label = f"loop {len(loops)}"
-            assignments += [(str(reduced.equations[i]), structure.matching[i].name, label)
-                            for i in block.equations]
-        system = reduce(eqset, name=self.name, structure=first)
-        return Sorting(tuple(assignments), tuple(loops), constrained, len(system.states), system)
+        return sort_equations(self.equation_set(), self.name)

@@ -8,7 +8,7 @@ states, as it does for bond graphs.
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,11 +17,11 @@ import sympy
 from ..core.equations import Equation, EquationSet
 from ..core.errors import ModelError, ParseError
 from ..core.expressions import parse_expression
-from ..core.structure import analyze, reduce, reduce_structure
+from ..core.structure import Differentiation, assemble, reduce, reduce_structure
 from ..core.symbols import derivative_symbol, t
 from ..core.system import System
 
-__all__ = ["EquationModel", "Sorting"]
+__all__ = ["EquationModel", "Sorting", "sort_equations"]
 
 _SECOND = re.compile(r"\bder\(\s*der\(\s*([A-Za-z_]\w*)\s*\)\s*\)")
 
@@ -38,7 +38,11 @@ class Sorting:
     loops : tuple of tuple of str
         The variables of each algebraic loop.
     constrained : tuple of str
-        Equations left over with the states known: constraints the engine differentiates.
+        Equations left over with the states known, in every round of index reduction:
+        constraints the engine differentiated.
+    reductions : tuple of Differentiation
+        The rounds of index reduction: constraints, the states they determine, the dummy
+        derivatives chosen, the variables promoted to states.
     order : int
         The true model order (states of the reduced System).
     system : System
@@ -47,6 +51,7 @@ class Sorting:
     assignments: tuple[tuple[str, str, str], ...]
     loops: tuple[tuple[str, ...], ...]
     constrained: tuple[str, ...]
+    reductions: tuple[Differentiation, ...]
     order: int
     system: System
 
@@ -56,15 +61,47 @@ class Sorting:
             lines.append(f"  [{variable}]  {text}" + (f"    ({block})" if block else ""))
         for k, loop in enumerate(self.loops, start=1):
             lines.append(f"  algebraic loop {k}: {', '.join(loop)}")
-        lines += [f"  constraint among states, differentiated: {c}" for c in self.constrained]
+        texts = iter(self.constrained)
+        for k, step in enumerate(self.reductions, start=1):
+            lines.append(f"  index reduction, round {k}:")
+            lines += [f"    constraint among states, differentiated: {next(texts)}"
+                      for _ in step.constraints]
+            how = "eliminated (dependent)" if step.eliminated else "kept algebraic"
+            lines.append(f"    states it determines, {how}: {_names(step.states)}")
+            lines.append(f"    dummy derivatives: {_names(step.dummy_derivatives)}")
+            if step.promoted:
+                lines.append(f"    promoted to states: {_names(step.promoted)}")
         dependent = ", ".join(f"{x} = {h}" for x, h in self.system.dependent.items())
         if dependent:
             lines.append(f"  dependent states: {dependent}")
         if self.system.algebraic:
-            lines.append(f"  algebraic variables kept: "
-                         f"{', '.join(z.name for z in self.system.algebraic)}")
+            lines.append(f"  algebraic variables kept: {_names(self.system.algebraic)}")
         lines.append(f"  model order: {self.order}")
         return "\n".join(lines)
+
+
+def _names(symbols) -> str:
+    return ", ".join(s.name for s in symbols)
+
+
+def sort_equations(eqset: EquationSet, name: str | None = None,
+                   text: Callable[[Equation], str] = str) -> Sorting:
+    """Sort `eqset` with the shared engine and report it (`EquationModel.sorting`,
+    `Model.sorting`); `text` renders an equation for the report."""
+    rounds: list[Differentiation] = []
+    reduced, structure, dependent = reduce_structure(eqset, rounds=rounds)
+    assignments, loops = [], []
+    for block in structure.blocks:
+        label = ""
+        if block.is_loop:
+            loops.append(tuple(v.name for v in block.unknowns))
+            label = f"loop {len(loops)}"
+        assignments += [(text(reduced.equations[i]), structure.matching[i].name, label)
+                        for i in block.equations]
+    constrained = tuple(text(eq) for step in rounds for eq in step.constraints)
+    system = assemble(reduced, structure, dependent, name=name)
+    return Sorting(tuple(assignments), tuple(loops), constrained, tuple(rounds),
+                   len(system.states), system)
 
 
 class EquationModel:
@@ -229,20 +266,9 @@ class EquationModel:
           [dx/dt]  der(x) = -a*x + y
           model order: 1
         """
-        first = analyze(self.equation_set())
-        constrained = tuple(eq.origin.split(": ", 1)[1] for eq in
-                            (self.equations[i] for i in first.unmatched_equations))
-        eqset, structure, _ = reduce_structure(self.equation_set(), first)
-        assignments, loops = [], []
-        for block in structure.blocks:
-            label = ""
-            if block.is_loop:
-                loops.append(tuple(v.name for v in block.unknowns))
-                label = f"loop {len(loops)}"
-            for i in block.equations:
-                origin = eqset.equations[i].origin
-                text = origin.split(": ", 1)[1] if origin.startswith("line ") else origin
-                assignments.append((text, structure.matching[i].name, label))
-        system = reduce(self.equation_set(), name=self.name, structure=first)
-        return Sorting(tuple(assignments), tuple(loops), constrained, len(system.states),
-                       system)
+        return sort_equations(self.equation_set(), self.name, _as_written)
+
+
+def _as_written(eq: Equation) -> str:
+    """An equation as the user wrote it (its line), or as the engine derived it."""
+    return eq.origin.split(": ", 1)[1] if eq.origin.startswith("line ") else str(eq)

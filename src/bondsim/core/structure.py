@@ -18,7 +18,8 @@ from .errors import BondsimError, ModelError
 from .symbols import derivative_symbol
 from .system import System
 
-__all__ = ["Block", "Structure", "analyze", "reduce", "reduce_structure"]
+__all__ = ["Block", "Differentiation", "Structure", "analyze", "assemble", "reduce",
+           "reduce_structure"]
 
 
 @dataclass(frozen=True)
@@ -57,6 +58,34 @@ class Structure:
     @property
     def loops(self) -> list[Block]:
         return [b for b in self.blocks if b.is_loop]
+
+
+@dataclass(frozen=True)
+class Differentiation:
+    """One round of index reduction: constraints among the states, differentiated.
+
+    Attributes
+    ----------
+    constraints : tuple of Equation
+        The equations left over once the states are known.
+    states : tuple of sympy.Symbol
+        The states they determine (chosen by the state selection).
+    dummy_derivatives : tuple of sympy.Symbol
+        The derivatives of those states, now algebraic unknowns fixed by the differentiated
+        constraints.
+    eliminated : bool
+        Whether the constraints were solved for the states explicitly (they became dependent
+        states) or kept, with the states as algebraic variables (a DAE of index 1).
+    promoted : tuple of sympy.Symbol
+        Algebraic variables whose derivative the differentiated constraints need; they became
+        states, and the equations that fixed them constraints of the next round.
+    """
+
+    constraints: tuple[Equation, ...]
+    states: tuple[sympy.Symbol, ...]
+    dummy_derivatives: tuple[sympy.Symbol, ...]
+    eliminated: bool
+    promoted: tuple[sympy.Symbol, ...]
 
 
 def _incidence(eqset: EquationSet) -> list[list[sympy.Symbol]]:
@@ -513,7 +542,9 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
         prefer_dependent=[x for x in eqset.prefer_dependent if x not in chosen],
         prefer_states=[x for x in eqset.prefer_states if x not in chosen],
     )
-    return reduced, dependent
+    record = Differentiation(tuple(eq for eq, _ in constraints), tuple(chosen), tuple(rates),
+                             bool(dependent), tuple(promoted))
+    return reduced, dependent, record
 
 
 def _underdetermined(eqset: EquationSet, structure: Structure) -> str:
@@ -546,9 +577,18 @@ def _underdetermined(eqset: EquationSet, structure: Structure) -> str:
     )
 
 
-def reduce_structure(eqset: EquationSet, structure: Structure | None = None):
+def reduce_structure(eqset: EquationSet, structure: Structure | None = None,
+                     rounds: list | None = None):
     """Index reduction alone: the equation set and structure with every constraint among the
     states handled, and the dependent states found.
+
+    Parameters
+    ----------
+    eqset : EquationSet
+    structure : Structure, optional
+        ``analyze(eqset)`` when the caller has it.
+    rounds : list, optional
+        Receives a `Differentiation` for each round of index reduction.
 
     Returns
     -------
@@ -567,7 +607,9 @@ def reduce_structure(eqset: EquationSet, structure: Structure | None = None):
         structure = structure or analyze(eqset)
         if not structure.unmatched_equations:
             break
-        eqset, new = _eliminate_constrained_states(eqset, structure)
+        eqset, new, record = _eliminate_constrained_states(eqset, structure)
+        if rounds is not None:
+            rounds.append(record)
         structure = None
         dependent = {x: h.xreplace(new) for x, h in dependent.items()} | new
     else:  # pragma: no cover
@@ -612,7 +654,14 @@ def reduce(eqset: EquationSet, name: str | None = None,
     >>> sys.f
     Matrix([[F - x]])
     """
-    eqset, structure, dependent = reduce_structure(eqset, structure)
+    return assemble(*reduce_structure(eqset, structure), name=name)
+
+
+def assemble(eqset: EquationSet, structure: Structure, dependent: dict,
+             name: str | None = None) -> System:
+    """The `System` of an equation set already reduced by `reduce_structure`: blocks solved
+    in causal order, loops linear in their unknowns solved symbolically, the rest kept as
+    algebraic variables with residuals."""
     solution, algebraic, residuals = _solve_blocks(eqset, structure)
     f = [solution.get(derivative_symbol(x), derivative_symbol(x)) for x in eqset.states]
     g = [sympy.sympify(expr).xreplace(solution) for expr in eqset.outputs.values()]
