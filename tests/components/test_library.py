@@ -261,3 +261,57 @@ def test_thermal_rc_cooling_curve():
     np.testing.assert_allclose(res["body_T"], 293.15 + 80.0 * np.exp(-t / 50.0), rtol=1e-8)
     eq = system.equilibrium(u0={"heater": 100.0})
     np.testing.assert_allclose(float(eq[sp.Symbol("body_T")]), 303.15)
+
+
+def atwood(J):
+    """Two masses hanging over a pulley (radius r, inertia J); positions measured upwards."""
+    m = Model("atwood")
+    pulley = m.add(tr.Pulley("pulley", r="r", J=J, l=2.0))
+    m1, m2 = m.add(tr.Mass("m1", m="m1"), tr.Mass("m2", m="m2"))
+    g1, g2 = m.add(tr.Weight("G1", m="m1", g="g"), tr.Weight("G2", m="m2", g="g"))
+    m.connect(pulley.rope_a, m1.flange_b)
+    m.connect(m1.flange_a, g1.flange)
+    m.connect(pulley.rope_b, m2.flange_b)
+    m.connect(m2.flange_a, g2.flange)
+    m.output("T_a", "pulley_tension_a")
+    m.output("T_b", "pulley_tension_b")
+    return m
+
+
+@pytest.mark.parametrize("J", [0.0, "J"])
+def test_atwood_machine_accelerates_as_derived_by_hand(J):
+    """Mass m1 goes down at (m1 - m2) g/(m1 + m2 + J/r^2); the rope tension on side i is
+    m_i (g +- a)."""
+    system = atwood(J).system()
+    m1, m2, g, r, inertia = sp.symbols("m1 m2 g r J")
+    assert len(system.states) == 2
+    speed = next(x for x in system.states if x.name.endswith(("_v", "_w")))
+    rate = sp.simplify(system.f[system.states.index(speed)])
+    if speed.name == "pulley_w":  # the pulley's angle is the kept coordinate
+        rate *= r
+    elif speed.name == "m2_v":
+        rate = -rate
+    reflected = inertia / r**2 if J == "J" else 0
+    assert sp.simplify(rate + (m1 - m2) * g / (m1 + m2 + reflected)) == 0
+    params = {"m1": 3.0, "m2": 1.0, "g": 9.81} | ({"r": 0.1, "J": 0.02} if J == "J" else {})
+    res = system.simulate(np.linspace(0, 1, 11), params=params, rtol=1e-10, atol=1e-12)
+    a = (3.0 - 1.0) * 9.81 / (4.0 + (0.02 / 0.01 if J == "J" else 0.0))
+    np.testing.assert_allclose(res["T_a"], 3.0 * (9.81 - a), rtol=1e-9)
+    np.testing.assert_allclose(res["T_b"], 1.0 * (9.81 + a), rtol=1e-9)
+
+
+def test_winch_drum_lifts_a_load_against_its_weight():
+    """A drum (radius r) on a rotor J lifts m: J_eff = J + m r^2 and the torque m g r holds it."""
+    m = Model("winch")
+    motor, rotor, drum = m.add(rot.Torque("tau"), rot.Inertia("rotor", J="J"),
+                               tr.RopeDrum("drum", r="r"))
+    load, weight = m.add(tr.Mass("load", m="m"), tr.Weight("G", m="m", g="g"))
+    m.connect(motor.flange, rotor.flange_a)
+    m.connect(rotor.flange_b, drum.flange)
+    m.connect(drum.rope, load.flange_b)
+    m.connect(load.flange_a, weight.flange)
+    system = m.system()
+    tau, J, r, mass, g = sp.symbols("tau J r m g")
+    w = sp.Symbol("rotor_w")
+    assert system.states == [sp.Symbol("rotor_phi"), w]
+    assert sp.simplify(system.f[1] - (tau - mass * g * r) / (J + mass * r**2)) == 0
