@@ -151,3 +151,58 @@ def test_double_inverted_pendulum_on_a_cart_has_order_six_and_equals_lagrange():
     ours_eig = np.sort_complex(np.linalg.eigvals(system.linearize().numeric(params).A))
     reference_eig = np.sort_complex(np.linalg.eigvals(lagrange.linearize().numeric(params).A))
     np.testing.assert_allclose(ours_eig, reference_eig, atol=1e-8)
+
+
+ELEVEN_EQUATIONS = """
+    M*der(der(x)) = F - H1                                   # cart
+    m1*der(der(x1)) = H1 - H2                                # lower rod: Newton
+    m1*der(der(y1)) = V1 - V2 - m1*g
+    J1*der(der(th1)) = l1*(V1*sin(th1) - H1*cos(th1)) + (L1 - l1)*(V2*sin(th1) - H2*cos(th1))
+    m2*der(der(x2)) = H2                                     # upper rod: Newton
+    m2*der(der(y2)) = V2 - m2*g
+    J2*der(der(th2)) = l2*(V2*sin(th2) - H2*cos(th2))
+    x1 = x + l1*sin(th1)                                     # joints
+    y1 = l1*cos(th1)
+    x2 = x + L1*sin(th1) + l2*sin(th2)
+    y2 = L1*cos(th1) + l2*cos(th2)
+"""
+
+
+def test_double_inverted_pendulum_from_eleven_newton_euler_equations():
+    """Rigid rods (mass m_i, inertia J_i about the centre of mass at l_i, lower rod length
+    L1), written as the 11 Newton-Euler and joint equations: 7 coordinates with second
+    derivatives are 14 integrators, the joints leave order 6, and the model equals the
+    Lagrangian one at random states and in its upright eigenvalues."""
+    model = EquationModel(ELEVEN_EQUATIONS, inputs=["F"], variables=["H1", "V1", "H2", "V2"],
+                          state_select={"x": "prefer", "th1": "prefer", "th2": "prefer"})
+    assert len(model.equations) - len(model.states) // 2 == 11 and len(model.states) == 14
+    sorting = model.sorting()
+    system = sorting.system
+    assert sorting.order == 6 and not system.is_dae
+    assert {x.name for x in system.states} == {"x", "th1", "th2", "x_dot", "th1_dot",
+                                                "th2_dot"}
+    x, a, b, M, m1, m2, J1, J2, l1, l2, L1, g = sp.symbols(
+        "x th1 th2 M m1 m2 J1 J2 l1 l2 L1 g")
+    xd, ad, bd = sp.symbols("x_dot th1_dot th2_dot")
+    c1 = (xd + l1 * ad * sp.cos(a), -l1 * ad * sp.sin(a))
+    c2 = (xd + L1 * ad * sp.cos(a) + l2 * bd * sp.cos(b),
+          -L1 * ad * sp.sin(a) - l2 * bd * sp.sin(b))
+    T = (M * xd**2 + m1 * (c1[0]**2 + c1[1]**2) + J1 * ad**2
+         + m2 * (c2[0]**2 + c2[1]**2) + J2 * bd**2) / 2
+    V = m1 * g * l1 * sp.cos(a) + m2 * g * (L1 * sp.cos(a) + l2 * sp.cos(b))
+    lagrange = bs.lagrangian([x, a, b], T=T, V=V, forces={x: sp.Symbol("F")}, inputs=["F"])
+    params = {"M": 1.0, "m1": 0.3, "m2": 0.2, "J1": 0.01, "J2": 0.004, "l1": 0.3,
+              "l2": 0.2, "L1": 0.6, "g": 9.81}
+    ours = sp.lambdify([system.states, sp.Symbol("F")], system.f.subs(params))
+    theirs = sp.lambdify([lagrange.states, sp.Symbol("F")], lagrange.f.subs(params))
+    order = [system.states.index(s) for s in lagrange.states]
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        point = rng.uniform(-1, 1, 6)
+        state = np.empty(6)
+        state[order] = point
+        np.testing.assert_allclose(np.ravel(ours(state, 0.4))[order],
+                                   np.ravel(theirs(point, 0.4)), rtol=1e-9, atol=1e-12)
+    ours_eig = np.sort_complex(np.linalg.eigvals(system.linearize().numeric(params).A))
+    reference_eig = np.sort_complex(np.linalg.eigvals(lagrange.linearize().numeric(params).A))
+    np.testing.assert_allclose(ours_eig, reference_eig, atol=1e-8)

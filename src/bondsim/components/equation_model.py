@@ -125,7 +125,7 @@ class EquationModel:
     state_select : mapping, optional
         State name -> ``"avoid"``, ``"prefer"`` or ``"always"`` (Modelica's ``stateSelect``):
         which states the index reduction eliminates first, keeps while it can, or never
-        eliminates.
+        eliminates. The velocity state of ``der(der(x))`` follows the choice for ``x``.
     name : str, optional
 
     Notes
@@ -224,6 +224,9 @@ class EquationModel:
                 raise ModelError(f"state_select[{key!r}] = {select!r}; use 'avoid', "
                                  "'prefer' or 'always'")
             self.state_select[symbol] = select
+            velocity = sympy.Symbol(f"{key}_dot")
+            if key in velocities and f"{key}_dot" not in (state_select or {}):
+                self.state_select[velocity] = select  # a coordinate's velocity goes with it
         taken = {*self.states, *self.variables, *self.inputs, t}
         taken |= {derivative_symbol(x) for x in self.states}
         free = set().union(*(eq.residual.free_symbols for eq in self.equations))
