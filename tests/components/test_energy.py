@@ -142,3 +142,31 @@ def test_heat_stored_in_a_body_is_the_heat_supplied_by_heater_and_room():
     T_end = 293.15 + 10.0 * (1 - np.exp(-400 / 50.0))
     assert balance.stored[-1] - balance.stored[0] == pytest.approx(500.0 * (T_end - 293.15),
                                                                    rel=1e-6)
+
+
+def test_rack_and_pinion_behind_a_gear_passes_the_motor_work_on_losslessly():
+    """Torque step on a pinion behind an n:1 reduction, driving a rack on a spring: at rest
+    the spring holds k*x = n*tau/r, storing (n*tau/r)**2/(2k), after the work (n*tau/r)**2/k
+    was supplied."""
+    m = Model("drive")
+    torque, motor, gear, pinion = m.add(rot.Torque("T"), rot.Inertia("motor", J=1e-3),
+                                        rot.IdealGear("gear", ratio=5.0),
+                                        rot.Inertia("pinion", J=0.01))
+    rp, rack, b3, k2, wall = m.add(tr.RackAndPinion("rp", r=0.05), tr.Mass("rack", m=2.0),
+                                   tr.Damper("B3", d=40.0), tr.Spring("k2", c=500.0),
+                                   tr.Fixed("wall"))
+    m.connect(torque.flange, motor.flange_a)
+    m.connect(motor.flange_b, gear.flange_a)
+    m.connect(gear.flange_b, pinion.flange_a)
+    m.connect(pinion.flange_b, rp.flange_r)
+    m.connect(rp.flange_t, rack.flange_a)
+    for part in (b3, k2):
+        m.connect(rack.flange_b, part.flange_a)
+        m.connect(part.flange_b, wall.flange)
+    res = m.system().simulate(np.linspace(0, 20, 8001), inputs={"T": 0.5}, rtol=1e-10,
+                              atol=1e-12)
+    balance = res.energy_balance()
+    assert balance.relative_residual < 1e-6
+    force = 5.0 * 0.5 / 0.05  # the 5:1 reduction multiplies the torque by 5, the pinion by 1/r
+    assert balance.stored[-1] == pytest.approx(force**2 / (2 * 500.0), rel=1e-6)
+    assert balance.supplied[-1] == pytest.approx(force**2 / 500.0, rel=1e-6)
