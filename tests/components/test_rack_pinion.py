@@ -16,6 +16,9 @@ import numpy as np
 import sympy as sp
 
 import bondsim as bs
+from bondsim.components import Model
+from bondsim.components.library import rotational as rot
+from bondsim.components.library import translational as tr
 
 RACK_AND_PINION = """
     T_J1 = T - T_B2 - T_k1          # body balances: the inertial torques and force
@@ -112,3 +115,36 @@ def test_equals_the_lagrangian_model_symbolically_and_in_simulation():
     assert np.ptp(a["theta2"]) > 0.01
     # the rack follows the pinion
     np.testing.assert_allclose(a["rack_position"], PARAMS["r"] * a["theta2"], atol=1e-12)
+
+
+def test_the_same_drive_from_library_components_moves_the_same():
+    """Inertias, dampers, springs, the rack and pinion and the rack's weight, connected."""
+    m = Model("drive")
+    motor, j1, b2, k1_, j2, b1 = m.add(
+        rot.Torque("T"), rot.Inertia("J1", J="J1"), rot.Damper("B2", d="B2"),
+        rot.Spring("k1", c="k1"), rot.Inertia("J2", J="J2"), rot.Damper("B1", d="B1"))
+    housing, gear, rack, b3, k2_, frame, weight = m.add(
+        rot.Fixed("housing"), tr.RackAndPinion("gear", r="r"), tr.Mass("rack", m="m"),
+        tr.Damper("B3", d="B3"), tr.Spring("k2", c="k2"), tr.Fixed("frame"),
+        tr.Weight("G", m="m", g="g"))
+    m.connect(motor.flange, j1.flange_a)
+    m.connect(j1.flange_a, b2.flange_b)
+    m.connect(b2.flange_a, housing.flange)
+    m.connect(j1.flange_b, k1_.flange_a)
+    m.connect(k1_.flange_b, j2.flange_a)
+    m.connect(j2.flange_a, b1.flange_b)
+    m.connect(b1.flange_a, housing.flange)
+    m.connect(j2.flange_b, gear.flange_r)
+    m.connect(gear.flange_t, rack.flange_a)
+    m.connect(rack.flange_a, weight.flange)
+    for part in (b3, k2_):
+        m.connect(rack.flange_b, part.flange_a)
+        m.connect(part.flange_b, frame.flange)
+    components = m.system()
+    assert len(components.states) == 4
+    times = np.linspace(0, 2, 101)
+    a = model().system().simulate(times, params=PARAMS, inputs={"T": 0.5}, rtol=1e-10,
+                                  atol=1e-12)
+    b = components.simulate(times, params=PARAMS, inputs={"T": 0.5}, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(b["J2_phi"], a["theta2"], atol=1e-8)
+    np.testing.assert_allclose(b["J1_w"], a["w1"], atol=1e-8)
