@@ -64,8 +64,10 @@ _CONTROL = (
     "interconnect", "feedback", "series", "parallel", "tune_pid", "optimize_response",
     "Envelope", "gain_schedule",
 )
+_HYBRID = ("HybridSystem", "HybridMode", "Transition", "HybridResult", "simulate_hybrid")
 _LAZY = (dict.fromkeys(_ANALYSIS, "analysis") | dict.fromkeys(_LAGRANGE, "lagrange")
-         | dict.fromkeys(_CONTROL, "control") | {"EquationModel": "components"})
+         | dict.fromkeys(_CONTROL, "control") | {"EquationModel": "components"}
+         | {"BondGraphComponent": "components"} | dict.fromkeys(_HYBRID, "simulate.hybrid"))
 
 
 def __getattr__(name: str):

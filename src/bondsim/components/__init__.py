@@ -5,6 +5,7 @@ from .equation_model import EquationModel, Sorting
 __all__ = ["EquationModel", "Sorting"]
 
 from . import library, planar  # noqa: E402
+from .bondgraph import BondGraphComponent  # noqa: E402
 from .component import Component, Model, connect  # noqa: E402
 from .connectors import (  # noqa: E402
     ELECTRICAL,
@@ -16,8 +17,6 @@ from .connectors import (  # noqa: E402
     ConnectorType,
     Port,
 )
-
-from .bondgraph import BondGraphComponent  # noqa: E402
 
 __all__ += ["BondGraphComponent"]
 __all__ += ["Component", "Model", "connect", "ConnectorType", "Port", "TRANSLATIONAL",
