@@ -170,3 +170,21 @@ def test_rack_and_pinion_behind_a_gear_passes_the_motor_work_on_losslessly():
     force = 5.0 * 0.5 / 0.05  # the 5:1 reduction multiplies the torque by 5, the pinion by 1/r
     assert balance.stored[-1] == pytest.approx(force**2 / (2 * 500.0), rel=1e-6)
     assert balance.supplied[-1] == pytest.approx(force**2 / 500.0, rel=1e-6)
+
+
+LOSSLESS = {"Fixed", "RackAndPinion", "RopeDrum", "IdealGear", "Ground", "EMF", "ExcitedEMF",
+            "ThermalConductor"}
+
+
+@pytest.mark.parametrize("module", [el, hy, rot, th, tr], ids=lambda m: m.__name__.split(".")[-1])
+def test_every_component_that_stores_supplies_or_dissipates_declares_it(module):
+    for name in module.__all__:
+        cls = getattr(module, name)
+        if not isinstance(cls, type) or issubclass(cls, Model):
+            continue
+        values = {"J": 0.1} if name == "Pulley" else {}  # a massless pulley stores nothing
+        part = cls(name.lower(), **values)
+        if name in LOSSLESS:
+            assert not part.energy_terms, name
+        else:
+            assert part.energy_terms, f"{module.__name__}.{name} declares no energy terms"

@@ -2,7 +2,7 @@
 
 Two-pin components have the voltage ``v = p.v - n.v`` and the current ``i`` from ``p`` to
 ``n`` through them. Every component declares its energy terms for
-``SimulationResult.energy_balance`` (transducers are lossless and declare none).
+``SimResult.energy_balance`` (transducers are lossless and declare none).
 """
 
 from __future__ import annotations

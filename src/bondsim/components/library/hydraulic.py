@@ -2,7 +2,7 @@
 
 Pressures are gauge pressures (relative to ambient); two-port components have the pressure
 drop ``dp = a.p - b.p`` and the flow ``q`` from ``a`` to ``b``. Every component declares its
-energy terms (hydraulic energy ``p*dV``) for ``SimulationResult.energy_balance``.
+energy terms (hydraulic energy ``p*dV``) for ``SimResult.energy_balance``.
 """
 
 from __future__ import annotations

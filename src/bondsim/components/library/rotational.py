@@ -1,7 +1,7 @@
 """Rotational mechanics: flanges carry angle ``phi`` and torque ``tau``.
 
 A flange torque is the torque the connection exerts *on* the component, positive along ``phi``.
-Every component declares its energy terms for ``SimulationResult.energy_balance``.
+Every component declares its energy terms for ``SimResult.energy_balance``.
 """
 
 from __future__ import annotations

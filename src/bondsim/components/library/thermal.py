@@ -2,7 +2,7 @@
 
 Heat is energy: a heat capacity stores ``C*T`` and sources and reservoirs supply heat flows,
 while conduction only moves heat (nothing is dissipated), for
-``SimulationResult.energy_balance``.
+``SimResult.energy_balance``.
 """
 
 from __future__ import annotations

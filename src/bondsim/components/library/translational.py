@@ -5,7 +5,7 @@ Ropes are 1-D too: a rope end's position is measured along the rope towards what
 (upwards for a rope hanging from a pulley or drum), and its tension is ``-f``.
 
 Every component declares its energy terms (stored energy, supplied and dissipated power) for
-``SimulationResult.energy_balance``.
+``SimResult.energy_balance``.
 """
 
 from __future__ import annotations
