@@ -378,3 +378,33 @@ def test_wrong_connector_kind_is_refused_at_connect():
     msd = model.add(BondGraphComponent("msd", msd_bond_graph(), ports={"F": ROTATIONAL}))
     with pytest.raises(bs.ModelError, match="cannot connect"):
         model.connect(F.flange, msd.F)
+
+
+def test_mixed_model_energy_audit_closes_and_sensors_are_variables():
+    """Energy terms of the bond graph (La, Ra) and of the library parts (source, rotor,
+    bearing) add up: the audit of the mixed model closes; the graph's sensor and declared
+    output become variables usable in the model's outputs."""
+    bg = bs.BondGraph.from_text("""
+        Se:u -> 1:i
+        1:i -> R:Ra
+        1:i -> I:La
+        1:i -> GY:K
+        GY:K -> 1:w
+        1:w -> Se:shaft
+        1:i -> Df:current
+        output torque = e(shaft)
+    """)
+    model = Model("mixed", outputs={"i": "motor_current", "T": "motor_torque"})
+    u, gnd = model.add(el.VoltageSource("u"), el.Ground("gnd"))
+    motor = model.add(BondGraphComponent(
+        "motor", bg, ports={"u": (ELECTRICAL, "p", "n"), "shaft": (ROTATIONAL, "flange")},
+        Ra=RA, La=LA, K=KM))
+    model.connect(u.p, motor.p)
+    model.connect(u.n, motor.n)
+    model.connect(u.n, gnd.p)
+    _motor_mechanics(model, motor.flange)
+    system = model.system()
+    res = system.simulate(np.linspace(0, 1, 2001), inputs={"u": 1.0}, rtol=1e-10, atol=1e-12)
+    assert res.energy_balance().relative_residual < 1e-6
+    np.testing.assert_allclose(res["i"], res["motor_p_La"] / LA, rtol=1e-12)
+    np.testing.assert_allclose(res["T"], KM * res["i"], rtol=1e-12)  # gyrator torque

@@ -156,3 +156,35 @@ def test_no_alternative_holds_is_an_error():
     with pytest.raises(bs.SimulationError, match="no condition holds"):
         system.simulate(1.0, "slip+", x0={"w1": 1.0},
                         params={k: v for k, v in PARAMS.items() if k != "mu_s"})
+
+
+def test_inconsistent_initial_mode_warns():
+    """Stuck with a torque above the static limit: the limit is never crossed."""
+    with pytest.warns(UserWarning, match="starts past the guard"):
+        clutch().simulate(0.1, "stick", inputs={"tau": 100.0}, params=PARAMS)
+
+
+G, E, H = 9.81, 0.5, 1.0
+
+
+def bouncing_ball():
+    fall = bs.EquationModel("der(h) = v\nder(v) = -g", params={"g": G}).system()
+    return HybridSystem({"flight": fall}, [Transition("flight", "flight", "h", direction=-1,
+                                                      reset={"v": "-e*v"}, name="bounce")])
+
+
+def test_bouncing_ball_impact_times_closed_form():
+    """A self-transition with a reset, and a parameter (e) only the transition uses."""
+    # the impacts accumulate at t1 + 2 v1/g * e/(1 - e) = 1.35 s (Zeno); stop before
+    res = bouncing_ball().simulate(1.3, "flight", x0={"h": H}, params={"e": E})
+    t1, v1 = np.sqrt(2 * H / G), np.sqrt(2 * G * H)
+    expected = t1 + np.concatenate([[0], np.cumsum([2 * E**k * v1 / G for k in range(1, 5)])])
+    times = [t for t, *_ in res.transitions]
+    np.testing.assert_allclose(times, expected, rtol=1e-6)
+    assert np.nanmin(res["h"]) > -1e-6
+
+
+def test_zeno_is_stopped():
+    with pytest.raises(bs.SimulationError, match="chattering"):
+        bouncing_ball().simulate(5.0, "flight", x0={"h": H}, params={"e": E},
+                                 max_transitions=10)

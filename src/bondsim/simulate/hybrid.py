@@ -10,6 +10,7 @@ the segments are joined into one `HybridResult` with the mode history.
 from __future__ import annotations
 
 import re
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -389,6 +390,7 @@ class HybridSystem:
             x[system.states.index(symbol)] = float(value)
 
         t_now, t_end = float(times[0]), float(times[-1])
+        self._check_start(mode, t_now, x, inputs, params, shared)
         segments: list[ModeSegment] = []
         switches: list[tuple[float, str, str, str]] = []
         span = max(t_end - t_now, 1.0)
@@ -448,6 +450,23 @@ class HybridSystem:
         modes = np.concatenate([np.full(s.result.t.size, s.mode, dtype=object)
                                 for s in segments])
         return HybridResult(t_all, modes, tuple(segments), tuple(switches), status, message)
+
+    def _check_start(self, mode: str, t0: float, x: np.ndarray, inputs: Mapping,
+                     params: Mapping, shared: Mapping) -> None:
+        """Warn when a directed guard of the initial mode is already past its crossing: a
+        stuck clutch whose torque is above the static limit never sees the limit crossed."""
+        current = self.modes[mode]
+        values = shared | self._values(current, t0, x, _subset(inputs, current.system.inputs),
+                                       _subset(params, list(current.system.params))
+                                       | dict(current.params))
+        for guard, direction, members in self._groups[mode]:
+            value = float(guard.xreplace(values))
+            if direction * value > 0:
+                labels = ", ".join(tr.label for tr, _, _ in members)
+                warnings.warn(f"the initial mode {mode!r} starts past the guard of {labels} "
+                              f"({guard} = {value:g}, crossing direction {direction:+d}): "
+                              "that transition cannot happen first; is the initial mode "
+                              "consistent?", stacklevel=3)
 
     def _values(self, mode: HybridMode, t: float, x: np.ndarray, inputs: Mapping,
                 params: Mapping) -> dict[sympy.Symbol, float]:
