@@ -408,3 +408,27 @@ def test_mixed_model_energy_audit_closes_and_sensors_are_variables():
     assert res.energy_balance().relative_residual < 1e-6
     np.testing.assert_allclose(res["i"], res["motor_p_La"] / LA, rtol=1e-12)
     np.testing.assert_allclose(res["T"], KM * res["i"], rtol=1e-12)  # gyrator torque
+
+
+def test_parameter_defaults_and_expressions():
+    """A default that is an expression of another parameter is put in place, so the
+    flattened model keeps the relation (R2 = 2*R1 follows an overridden R1)."""
+    bg = bs.BondGraph.from_text("""
+        param R1 = 10
+        param R2 = 2*R1
+        Se:u -> 1:i
+        1:i -> R:R1
+        1:i -> R:R2
+        1:i -> C:C1
+    """)
+    model = Model("rc")
+    u, gnd = model.add(el.VoltageSource("u"), el.Ground("gnd"))
+    rc = model.add(BondGraphComponent("rc", bg, ports={"u": (ELECTRICAL, "p", "n")}, R1=5.0,
+                                      C1=1e-3))
+    assert rc.parameters == {"R1": 10, "C1": None}
+    model.connect(u.p, rc.p)
+    model.connect(u.n, rc.n)
+    model.connect(u.n, gnd.p)
+    system = model.system()
+    # tau = (R1 + R2) C = 3 R1 C with R1 = 5
+    np.testing.assert_allclose(system.linearize().numeric().poles(), [-1 / (15.0 * 1e-3)])

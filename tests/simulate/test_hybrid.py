@@ -188,3 +188,44 @@ def test_zeno_is_stopped():
     with pytest.raises(bs.SimulationError, match="chattering"):
         bouncing_ball().simulate(5.0, "flight", x0={"h": H}, params={"e": E},
                                  max_transitions=10)
+
+
+def test_modes_from_component_models():
+    """The same clutch from library inertias: slipping, a friction torque pair between them;
+    stuck, the flanges connected (the engine makes the two one body)."""
+    from bondsim.components import ROTATIONAL, Component, Model
+    from bondsim.components.library.rotational import Inertia, Torque
+
+    class Friction(Component):
+        parameters = {"s": 1.0, "mu_k": 0.3, "Fn": 100.0}
+
+        def build(self):
+            a, b = self.add_port("flange_a", ROTATIONAL), self.add_port("flange_b", ROTATIONAL)
+            self.equation(a.tau, "s*mu_k*Fn")  # the connection pushes back on the clutch
+            self.equation(b.tau, "-s*mu_k*Fn")
+
+    def bodies(name):
+        model = Model(name, outputs={"tau_c": "J2_flange_a_tau"})
+        drive, load, j1, j2 = model.add(Torque("tau"), Torque("load"), Inertia("J1", J=J1),
+                                        Inertia("J2", J=J2))
+        model.connect(drive.flange, j1.flange_a)
+        model.connect(load.flange, j2.flange_b)
+        return model, j1, j2
+
+    slip, j1, j2 = bodies("slip")
+    clutch_part = slip.add(Friction("clutch", mu_k="mu_k", Fn="Fn"))
+    slip.connect(j1.flange_b, clutch_part.flange_a)
+    slip.connect(clutch_part.flange_b, j2.flange_a)
+    stick, j1, j2 = bodies("stick")
+    stick.connect(j1.flange_b, j2.flange_a)
+    stick_system = stick.system()
+    assert {x.name for x in stick_system.dependent} >= {"J2_w"}
+    system = HybridSystem(
+        [HybridMode("slip+", slip.system(), {"clutch_s": 1}), HybridMode("stick", stick_system)],
+        [Transition("slip+", "stick", "J1_w - J2_w", -1, when="abs(tau_c) <= mu_s*Fn")])
+    tau, load, w10 = 10.0, -5.0, 20.0  # Torque drives along phi: a load of -5 brakes
+    res = system.simulate(1.0, "slip+", x0={"J1_w": w10}, inputs={"tau": tau, "load": load},
+                          params={"mu_k": MUK, "mu_s": MUS, "Fn": FN})
+    a1, a2 = (tau - MUK * FN) / J1, (MUK * FN + load) / J2
+    assert [m for m, _, _ in res.history] == ["slip+", "stick"]
+    assert res.transitions[0][0] == pytest.approx(w10 / (a2 - a1), rel=1e-7)
