@@ -432,3 +432,13 @@ def test_parameter_defaults_and_expressions():
     system = model.system()
     # tau = (R1 + R2) C = 3 R1 C with R1 = 5
     np.testing.assert_allclose(system.linearize().numeric().poles(), [-1 / (15.0 * 1e-3)])
+
+
+def test_declared_input_of_the_graph_is_refused():
+    bg = bs.BondGraph.from_text("""
+        input K
+        MSe:u -> 1:i      effort = K*t
+        1:i -> R:R1
+    """)
+    with pytest.raises(bs.ModelError, match="declared input"):
+        BondGraphComponent("c", bg)

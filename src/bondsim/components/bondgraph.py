@@ -160,9 +160,14 @@ class BondGraphComponent(Component):
             kind, port_names = _port_spec(source, spec)
             sources[source] = (kind, *self._port(source, kind, port_names))
         hidden = [u.name for u in eqset.inputs if u.name not in sources]
+        declared = [u for u in hidden if u not in graph.elements]
+        if declared:
+            raise ModelError(f"{label}: the bond graph's declared input(s) "
+                             f"{', '.join(declared)} have no counterpart in a component; "
+                             "make them parameters ('param NAME') or ports of sources")
         if hidden:
-            raise ModelError(f"{label}: the bond graph's input(s) {', '.join(hidden)} are not "
-                             "exposed; list each source in ports= (a component has no inputs "
+            raise ModelError(f"{label}: the source(s) {', '.join(hidden)} of the bond graph are "
+                             "not exposed; list each in ports= (a component has no inputs "
                              "of its own) or give it a value in the bond graph")
 
         # unknowns: states keep their names, bond variables take their readable names

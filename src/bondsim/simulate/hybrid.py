@@ -126,6 +126,16 @@ class ModeSegment:
     result : SimResult
         The mode's own simulation over the stretch (its first sample is the state just after
         the switch into it, its last the state just before the switch out).
+
+    Examples
+    --------
+    >>> import bondsim as bs
+    >>> tank = bs.EquationModel("der(h) = 1").system()
+    >>> res = HybridSystem({"fill": tank}, [Transition("fill", "fill", "h - 1", 1,
+    ...                    reset={"h": 0})]).simulate(1.5, "fill")
+    >>> segment = res.segments[0]
+    >>> segment.mode, round(segment.t_end, 6), round(float(segment.result["h"][-1]), 6)
+    ('fill', 1.0, 1.0)
     """
 
     mode: str
@@ -152,6 +162,19 @@ class HybridResult:
     status : int
         0 when the end time was reached.
     message : str
+
+    Examples
+    --------
+    >>> import bondsim as bs
+    >>> tank = bs.EquationModel("der(h) = 1").system()
+    >>> res = HybridSystem({"fill": tank}, [Transition("fill", "fill", "h - 1", 1,
+    ...                    reset={"h": 0})]).simulate([0, 0.5, 1.5], "fill")
+    >>> res.t, res["h"].round(6)
+    (array([0. , 0.5, 1. , 1. , 1.5]), array([0. , 0.5, 1. , 0. , 0.5]))
+    >>> print(res)
+    mode                 from           to
+    fill                    0            1
+    fill                    1          1.5
     """
 
     t: np.ndarray
