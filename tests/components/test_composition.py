@@ -114,13 +114,16 @@ def test_a_port_of_a_component_outside_the_model_is_an_error():
         m.equation_set()
 
 
-def test_a_floating_through_variable_is_underdetermined_and_named():
+def test_an_unconnected_port_is_a_free_end():
+    """As in Modelica, nothing flows through a port left open: the mass pushed at one flange
+    and free at the other accelerates at F/m."""
     m = Model("loose")
     force, mass = m.add(tr.Force("F"), tr.Mass("mass1"))
     m.connect(force.flange, mass.flange_a)  # flange_b left open
-    with pytest.raises(bs.ModelError, match=r"structurally singular.*mass1_flange_b_f "
-                                            r"\(port mass1.flange_b, not connected\)"):
-        m.system()
+    system = m.system()
+    assert sp.simplify(system.f[system.states.index(sp.Symbol("mass1_v"))]
+                       - sp.Symbol("F") / sp.Symbol("mass1_m")) == 0
+    assert "mass1_flange_b_f = 0" in [text for text, _, _ in m.sorting().assignments]
 
 
 def test_two_masses_pinned_to_the_wall_have_no_motion_left():

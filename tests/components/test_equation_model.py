@@ -90,3 +90,11 @@ def test_cartesian_pendulum_index_three_matches_the_angle_model():
 def test_bad_models_name_the_line_or_the_variables(text, kwargs, error, match):
     with pytest.raises(error, match=match):
         EquationModel(text, **kwargs).system()
+
+
+def test_expressions_of_dependent_states_evaluate_along_a_run():
+    model = EquationModel(RACK_AND_PINION, variables=["Fc"], inputs=["T"])
+    params = {"J2": 1.0, "m": 2.0, "r": 0.5, "B1": 0.1, "B3": 0.2, "k2": 3.0}
+    res = model.system().simulate(np.linspace(0, 1, 11), inputs={"T": 1.0}, params=params)
+    np.testing.assert_allclose(res.evaluate("x - r*theta"), 0.0, atol=1e-15)
+    np.testing.assert_allclose(res.evaluate("m*v**2/2"), 2.0 * (0.5 * res["w"])**2 / 2)

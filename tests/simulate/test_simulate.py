@@ -92,6 +92,18 @@ def test_energy_of_dependent_storage_is_counted():
                                2.0 * (1 - np.exp(-5 / 2.0)), rtol=1e-6)
 
 
+def test_energy_audit_of_a_conservative_oscillator_is_relative_to_its_stores():
+    """A free mass on a spring trades k x0^2 / 2 between its two stores; the total does not
+    move, so the residual is measured against each store's swing."""
+    sys = bs.BondGraph.from_text("I:m -> 1:v\n1:v -> C:k  compliance = 1/k").state_equations()
+    res = sys.simulate(np.linspace(0, 5, 2001), x0={"q_k": 1.0}, params={"m": 1.0, "k": 4.0},
+                       rtol=1e-10, atol=1e-12)
+    audit = res.energy_balance()
+    assert audit.stored[0] == pytest.approx(2.0) and audit.relative_residual < 1e-7
+    # the result evaluates expressions of dependent states too
+    assert res.evaluate("2*q_k**2")[0] == pytest.approx(2.0)
+
+
 def test_bouncing_ball_with_restitution():
     """Impacts at t1 = sqrt(2h/g), then every 2 e^k sqrt(2h/g) later; speeds shrink by e."""
     ball = bs.BondGraph.from_text("Se:weight -> 1:v  effort = -m*g\n1:v -> I:m\n1:v -> Dq:h")

@@ -307,7 +307,8 @@ class Model:
     def connect(self, a: Port | str, b: Port | str) -> None:
         """Connect two ports of the same connector type (ports or ``"component.port"``): their
         across variables become equal and the through variables of every connection set sum
-        to zero."""
+        to zero. A port left unconnected is a free end: its through variables are zero, as
+        in Modelica."""
         self.connections.append(connect(self._resolve(a), self._resolve(b)))
 
     def port(self, name: str, inner: Port | str) -> Port:
@@ -368,10 +369,11 @@ class Model:
             sets.setdefault(find(p), []).append(p)
         for group in sets.values():
             members = [out.ports[p] for p in group]
-            if len(members) == 1:  # floating: its through variables are left for the engine
+            if len(members) == 1:  # a free end, as in Modelica: nothing flows through it
                 pairs, where = members[0]
-                for _, through in pairs:
-                    out.eqset.origins[through] = f"port {where}, not connected"
+                out.eqset.equations += [Equation(through, sympy.S.Zero,
+                                                 f"port {where}, not connected (free)")
+                                        for _, through in pairs]
                 continue
             where = f"connect({', '.join(label for _, label in members)})"
             for k, (across, _) in enumerate(members[0][0]):

@@ -57,16 +57,19 @@ class Event:
 
 
 def _expression(system: System, value: Any, what: str) -> sympy.Expr:
-    """An expression of the system's symbols from text, a sympy expression or a number."""
+    """An expression of the system's symbols from text, a sympy expression or a number;
+    dependent states are replaced by what they depend on."""
     names = {s.name: s for s in [*system.states, *system.algebraic, *system.inputs,
-                                 *system.params, system.time]}
+                                 *system.params, *system.dependent, system.time]}
     if isinstance(value, str):
-        return parse_expression(value, names)
-    expr = sympy.sympify(value)
-    unknown = sorted(s.name for s in expr.free_symbols if s.name not in names)
-    if unknown:
-        raise ModelError(f"{what} uses {', '.join(unknown)}, which the model does not have")
-    return expr
+        expr = parse_expression(value, names)
+    else:
+        expr = sympy.sympify(value)
+        unknown = sorted(s.name for s in expr.free_symbols if s.name not in names)
+        if unknown:
+            raise ModelError(f"{what} uses {', '.join(unknown)}, which the model does not "
+                             "have")
+    return expr.xreplace(system.dependent)
 
 
 def compile_events(events, system: System, compiled) -> list[tuple[Event, Callable, Callable]]:

@@ -29,7 +29,8 @@ class EnergyBalance:
     max_residual : float
         Largest absolute residual.
     relative_residual : float
-        `max_residual` over the largest energy flow, for a scale-free check.
+        `max_residual` over the largest energy flow or swing of a single store, for a
+        scale-free check (conservative systems included).
     """
 
     t: np.ndarray
@@ -116,15 +117,21 @@ class SimResult:
         raise KeyError(f"no signal {key!r}; the result has {', '.join(rows)}")
 
     def evaluate(self, expr: Any) -> np.ndarray:
-        """Any expression of the model's variables along the trajectory."""
+        """Any expression of the model's variables (dependent states included) along the
+        trajectory."""
+        return self._evaluate([expr])[0]
+
+    def _evaluate(self, exprs: list) -> np.ndarray:
+        """Expressions along the trajectory, one row each, from one compiled function."""
         from .compiled import compile_system
         from .events import _expression
 
         compiled = compile_system(self.system)  # the python backend: evaluated once per point
-        fn = compiled.function([_expression(self.system, expr, "expression")])
+        fn = compiled.function([_expression(self.system, e, "expression") for e in exprs])
         xz = np.vstack([self.x, self.z]) if self.z.size else self.x
-        return np.array([fn(t, xz[:, k].tolist(), self.u[:, k].tolist(), self.params)[0]
-                         for k, t in enumerate(self.t)])
+        return np.array([fn(t, xz[:, k].tolist(), self.u[:, k].tolist(), self.params)
+                         for k, t in enumerate(self.t)], dtype=float).reshape(
+                             self.t.size, len(exprs)).T
 
     def to_dataframe(self):
         """A pandas DataFrame indexed by time, one column per signal (needs pandas)."""
@@ -162,23 +169,29 @@ class SimResult:
             raise SimulationError(
                 "this model carries no energy terms (bond-graph and Lagrangian models do)"
             )
-        stored = self._sum(energy.get("stored", {}), "stored energy")
-        supplied_power = self._sum(energy.get("supplied", {}), "source power")
-        dissipated_power = self._sum(energy.get("dissipated", {}), "dissipation")
+        parts = self._terms(energy.get("stored", {}), "stored energy")
+        stored = parts.sum(axis=0)
+        supplied_power = self._terms(energy.get("supplied", {}), "source power").sum(axis=0)
+        dissipated_power = self._terms(energy.get("dissipated", {}), "dissipation").sum(axis=0)
         from scipy.integrate import cumulative_simpson
 
         supplied = cumulative_simpson(supplied_power, x=self.t, initial=0.0)
         dissipated = cumulative_simpson(dissipated_power, x=self.t, initial=0.0)
         residual = stored - stored[0] - (supplied - dissipated)
-        scale = max(np.max(np.abs(stored - stored[0])), np.max(np.abs(supplied)),
-                    np.max(np.abs(dissipated)), np.finfo(float).tiny)
+        # each store's own swing counts: a conservative system trades energy between stores
+        # while their total stays put
+        swing = np.max(np.abs(parts - parts[:, :1])) if parts.size else 0.0
+        scale = max(swing, np.max(np.abs(supplied)), np.max(np.abs(dissipated)),
+                    np.finfo(float).tiny)
         worst = float(np.max(np.abs(residual)))
         return EnergyBalance(self.t, stored, supplied, dissipated, residual, worst,
                              worst / scale)
 
-    def _sum(self, terms: dict, what: str) -> np.ndarray:
-        """The terms added symbolically, then evaluated along the trajectory at once."""
+    def _terms(self, terms: dict, what: str) -> np.ndarray:
+        """Each term along the trajectory (a row each), compiled together once."""
         for name, expr in terms.items():
             if sympy.sympify(expr).has(sympy.nan):
                 raise SimulationError(f"the {what} of {name} is not available symbolically")
-        return self.evaluate(sympy.Add(*map(sympy.sympify, terms.values())))
+        if not terms:
+            return np.zeros((1, self.t.size))
+        return self._evaluate(list(terms.values()))
