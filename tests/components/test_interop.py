@@ -341,14 +341,26 @@ def test_parameters_and_states_carry_over():
 
 
 def test_derivative_causality_preference_is_kept():
+    """Two masses on one 1-junction: the graph puts m2 in derivative causality; flattened
+    inside a component model, the engine eliminates the same momentum."""
     bg = bs.BondGraph.from_text("""
         Se:F -> 1:v
         1:v -> I:m1
         1:v -> I:m2
+        1:v -> C:k
     """)
+    alone = bg.state_equations()
+    assert alone.dependent == {sympy.Symbol("p_m2"): sympy.sympify("m2*p_m1/m1")}
     comp = BondGraphComponent("pair", bg, ports={"F": TRANSLATIONAL})
-    dependent = [x.name for x, s in comp.selection.items() if s == "avoid"]
-    assert "p_m2" in dependent or "p_m1" in dependent
+    assert comp.selection[sympy.Symbol("p_m2")] == "avoid"
+    model = Model("push")
+    F = model.add(tr.Force("F"))
+    model.add(comp)
+    model.connect(F.flange, comp.F)
+    system = model.system()
+    assert [x.name for x in system.states] == ["pair_q_F", "pair_p_m1", "pair_q_k"]
+    assert system.dependent == {sympy.Symbol("pair_p_m2"):
+                                sympy.sympify("pair_m2*pair_p_m1/pair_m1")}
 
 
 @pytest.mark.parametrize("ports, message", [
