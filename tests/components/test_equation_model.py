@@ -69,11 +69,15 @@ def test_cartesian_pendulum_index_three_matches_the_angle_model():
     system = model.system()
     assert len(system.states) == 2 and system.is_dae
     theta0 = 0.3
-    res = system.simulate(np.linspace(0, 3, 301), x0={"x": np.sin(theta0)},
-                          z0={"y": -np.cos(theta0)}, rtol=1e-10, atol=1e-12)
+    t = np.linspace(0, 3, 301)
     ref = solve_ivp(lambda t, s: [s[1], -9.81 * np.sin(s[0])], (0, 3), [theta0, 0.0],
-                    t_eval=res.t, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(res["x"], np.sin(ref.y[0]), atol=1e-7)
+                    t_eval=t, rtol=1e-12, atol=1e-12)
+    for method in ("IDA", "LSODA"):  # IDA, or Newton on the kept constraint x^2 + y^2 = l^2
+        res = system.simulate(t, x0={"x": np.sin(theta0)}, z0={"y": -np.cos(theta0)},
+                              rtol=1e-10, atol=1e-12, method=method)
+        np.testing.assert_allclose(res["x"], np.sin(ref.y[0]), atol=1e-7)
+    assert "2*dx/dt*x + 2*dy/dt*y = 0 (differentiated constraint, line 6)" in str(
+        model.sorting())
 
 
 @pytest.mark.parametrize(

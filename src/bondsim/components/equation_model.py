@@ -274,4 +274,8 @@ class EquationModel:
 
 def _as_written(eq: Equation) -> str:
     """An equation as the user wrote it (its line), or as the engine derived it."""
-    return eq.origin.split(": ", 1)[1] if eq.origin.startswith("line ") else str(eq)
+    if not eq.origin.startswith("line "):
+        return str(eq)
+    line, text = eq.origin.split(": ", 1)
+    derived = " (differentiated constraint)"
+    return f"{eq}{derived[:-1]}, {line})" if text.endswith(derived) else text
