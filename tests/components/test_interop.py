@@ -423,11 +423,12 @@ def test_mixed_model_energy_audit_closes_and_sensors_are_variables():
 
 
 def test_parameter_defaults_and_expressions():
-    """A default that is an expression of another parameter is put in place, so the
-    flattened model keeps the relation (R2 = 2*R1 follows an overridden R1)."""
+    """A default that is an expression of other parameters is put in place, so the
+    flattened model keeps the relation (R2 = R3/2 = 2*R1 follows an overridden R1)."""
     bg = bs.BondGraph.from_text("""
         param R1 = 10
-        param R2 = 2*R1
+        param R2 = R3/2
+        param R3 = 4*R1
         Se:u -> 1:i
         1:i -> R:R1
         1:i -> R:R2

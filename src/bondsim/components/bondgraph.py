@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING, Any
 import sympy
 
 from ..core.errors import ModelError
-from ..core.symbols import derivative_symbol
+from ..core.expressions import parse_expression
+from ..core.symbols import derivative_symbol, t
 from .component import Component
 from .connectors import ELECTRICAL, HYDRAULIC, ROTATIONAL, TRANSLATIONAL, ConnectorType
 
@@ -129,11 +130,24 @@ class BondGraphComponent(Component):
         self._eqset = graph.equation_set()
         self._inline: dict[sympy.Symbol, sympy.Expr] = {}
         parameters: dict[str, Any] = {}
-        for symbol, default in self._eqset.params.items():
+        pending = list(self._eqset.params.items())
+        while pending:
+            symbol, default = pending.pop(0)
+            if symbol.name in parameters or symbol in self._inline:
+                continue
             if default is None or isinstance(default, (int, float, sympy.Number)):
                 parameters[symbol.name] = default
-            else:  # an expression of other parameters: put in place, in the local names
-                self._inline[symbol] = sympy.sympify(default)
+                continue
+            # an expression of other parameters: put in place, in the local names; the
+            # parameters it names (declared with 'param') become the component's too
+            self._inline[symbol] = expr = sympy.sympify(default)
+            for other in expr.free_symbols - {t}:
+                raw = graph.params.get(other.name)
+                if isinstance(raw, str):
+                    raw = parse_expression(raw)
+                pending.append((other, raw))
+        for _ in range(len(self._inline)):  # expressions of expressions
+            self._inline = {k: v.xreplace(self._inline) for k, v in self._inline.items()}
         self.parameters = parameters  # this instance's parameters (Component reads them)
         super().__init__(name, **values)
 

@@ -373,7 +373,8 @@ class HybridSystem:
             By name, for all modes; each mode takes the ones it has. Inputs are functions of
             absolute time (numbers, callables, signals or signal text).
         method, rtol, atol, max_step
-            As for `System.simulate`.
+            As for `System.simulate` (tighter tolerances by default: the switching times
+            and the states carried over depend on them).
         max_transitions : int
             Stop with an error after this many switches (chattering).
 
