@@ -229,3 +229,15 @@ def test_modes_from_component_models():
     a1, a2 = (tau - MUK * FN) / J1, (MUK * FN + load) / J2
     assert [m for m, _, _ in res.history] == ["slip+", "stick"]
     assert res.transitions[0][0] == pytest.approx(w10 / (a2 - a1), rel=1e-7)
+
+
+def test_plot_shades_the_modes():
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    res = clutch().simulate(1.0, "slip+", x0={"w1": 20.0}, inputs={"tau": 10.0, "load": 5.0},
+                            params=PARAMS)
+    ax = res.plot("w1", "w2")
+    labels = ax.get_legend_handles_labels()[1]
+    assert labels == ["w1", "w2", "mode slip+", "mode stick"]
+    import matplotlib.pyplot as plt
+    plt.close(ax.figure)

@@ -204,6 +204,29 @@ class HybridResult:
             raise KeyError(f"no mode has a signal {key!r}")
         return np.concatenate(parts) if parts else np.zeros(0)
 
+    def plot(self, *names: str, ax: Any = None):
+        """Plot the named signals against time, each mode's stretches shaded in its own
+        color (needs the ``[plot]`` extra); returns the matplotlib Axes."""
+        try:
+            import matplotlib.pyplot as plt
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ModelError("plotting needs matplotlib: pip install 'bondsim[plot]'") from None
+        if not names:
+            raise ModelError("name the signals to plot, e.g. res.plot('w1', 'w2')")
+        if ax is None:
+            _, ax = plt.subplots()
+        for name in names:
+            ax.plot(self.t, self[name], label=name)
+        shades: dict[str, str] = {}
+        for mode, start, end in self.history:
+            first = mode not in shades
+            color = shades.setdefault(mode, f"C{(len(names) + len(shades)) % 10}")
+            ax.axvspan(start, end, color=color, alpha=0.15, lw=0,
+                       label=f"mode {mode}" if first else None)
+        ax.set_xlabel("t [s]")
+        ax.legend()
+        return ax
+
     def __str__(self) -> str:
         lines = [f"{'mode':<12} {'from':>12} {'to':>12}"]
         lines += [f"{m:<12} {a:>12.6g} {b:>12.6g}" for m, a, b in self.history]
