@@ -13,6 +13,7 @@ from typing import Any
 import sympy
 
 from ...core.errors import ModelError
+from ...core.expressions import parse_expression
 from ..component import Component
 from ..connectors import FRAME
 
@@ -20,18 +21,38 @@ __all__ = ["World", "Fixed"]
 
 
 def rotate(phi: Any, vx: Any, vy: Any) -> tuple[sympy.Expr, sympy.Expr]:
-    """The vector (vx, vy) of a frame at angle `phi`, in world coordinates."""
+    """The vector (vx, vy) of a frame at angle `phi`, in world coordinates.
+
+    Examples
+    --------
+    >>> rotate(sympy.Symbol("phi"), 0, 2)
+    (-2*sin(phi), 2*cos(phi))
+    """
     c, s = sympy.cos(phi), sympy.sin(phi)
     return c * vx - s * vy, s * vx + c * vy
+
+
+def number(value: Any) -> float | None:
+    """A parameter value as a float when it is a number (or text of one), else None.
+
+    Examples
+    --------
+    >>> number(2), number("-1"), number("l1"), number(None)
+    (2.0, -1.0, None, None)
+    """
+    if isinstance(value, str):
+        value = parse_expression(value)
+    if isinstance(value, (int, float, sympy.Number)):
+        return float(value)
+    return None
 
 
 def check_value(component: Component, name: str, minimum: float = 0.0,
                 strict: bool = True) -> None:
     """Raise `ModelError` when the parameter `name` is a number below `minimum` (or at it,
     when `strict`)."""
-    value = component.values[name]
-    if isinstance(value, (int, float, sympy.Number)):
-        value = float(value)
+    value = number(component.values[name])
+    if value is not None:
         if not math.isfinite(value) or value < minimum or (strict and value == minimum):
             bound = f"> {minimum:g}" if strict else f">= {minimum:g}"
             raise ModelError(f"{type(component).__name__} {component.name!r}: parameter "
@@ -40,20 +61,19 @@ def check_value(component: Component, name: str, minimum: float = 0.0,
 
 def check_unit(component: Component, x: str, y: str) -> None:
     """Raise `ModelError` when the parameters (x, y) are numbers not forming a unit vector."""
-    vx, vy = component.values[x], component.values[y]
-    if all(isinstance(v, (int, float, sympy.Number)) for v in (vx, vy)):
-        if abs(math.hypot(float(vx), float(vy)) - 1.0) > 1e-9:
-            raise ModelError(f"{type(component).__name__} {component.name!r}: ({x}, {y}) = "
-                             f"({float(vx):g}, {float(vy):g}) must be a unit vector")
+    vx, vy = number(component.values[x]), number(component.values[y])
+    if vx is not None and vy is not None and abs(math.hypot(vx, vy) - 1.0) > 1e-9:
+        raise ModelError(f"{type(component).__name__} {component.name!r}: ({x}, {y}) = "
+                         f"({vx:g}, {vy:g}) must be a unit vector")
 
 
 class World(Component):
     """The gravity field: acceleration ``g`` along the unit vector ``(nx, ny)``.
 
     Like Modelica's ``inner world``, it is found by name: a `Body` feels the gravity of the
-    World named ``"world"`` (its flattened parameters ``world_g``, ``world_nx``, ``world_ny``);
-    give the body ``world=...`` for a world of another name or inside a submodel
-    (``"crane_world"``). A World has no ports and no equations.
+    World named ``"world"`` through its variables ``world_gx``, ``world_gy`` (the gravity
+    vector); give the body ``world=...`` for a world of another name or inside a submodel
+    (``"crane_world"``). A World has no ports.
 
     Parameters
     ----------
@@ -63,10 +83,15 @@ class World(Component):
     nx, ny : float, default 0, -1
         The direction of gravity, a unit vector (default: along -y).
 
+    Raises
+    ------
+    ModelError
+        For a negative ``g`` or a direction that is not a unit vector.
+
     Examples
     --------
-    >>> World("world").values
-    {'g': 9.81, 'nx': 0.0, 'ny': -1.0}
+    >>> [str(eq) for eq in World("world").equations]
+    ['gx = g*nx', 'gy = g*ny']
     """
 
     parameters = {"g": 9.81, "nx": 0.0, "ny": -1.0}
@@ -74,6 +99,9 @@ class World(Component):
     def build(self) -> None:
         check_value(self, "g", strict=False)
         check_unit(self, "nx", "ny")
+        g, nx, ny = (self.param(p) for p in ("g", "nx", "ny"))
+        self.equation(self.variable("gx"), g * nx)
+        self.equation(self.variable("gy"), g * ny)
 
 
 class Fixed(Component):

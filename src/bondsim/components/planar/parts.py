@@ -8,7 +8,7 @@ import sympy
 
 from ..component import Component, _check_name
 from ..connectors import FRAME
-from .frames import check_value, rotate
+from .frames import check_value, number, rotate
 
 __all__ = ["Body", "FixedTranslation"]
 
@@ -22,9 +22,9 @@ class Body(Component):
     coordinates stay states. ``I=0`` (the number) makes a point mass: no rotational states,
     no torque taken, its angle is the one of the frame it is attached to.
 
-    Gravity is the one of the `World` named `world` (its parameters ``<world>_g``,
-    ``<world>_nx``, ``<world>_ny``). Stored energy: kinetic plus the potential
-    ``-m g (nx x + ny y)``.
+    Gravity is the one of the `World` named `world` (its variables ``<world>_gx``,
+    ``<world>_gy``; without a World they are parameters without values). Stored energy:
+    kinetic plus the potential ``-m (gx x + gy y)``.
 
     Parameters
     ----------
@@ -34,7 +34,8 @@ class Body(Component):
     m : float, default 1
         Mass, > 0.
     I : float, default 0.1
-        Inertia about the centre of mass, >= 0.
+        Inertia about the centre of mass, >= 0; the number 0 (or text ``"0"``) makes a
+        point mass.
 
     Raises
     ------
@@ -47,7 +48,7 @@ class Body(Component):
     >>> body.states
     [x, y, vx, vy]
     >>> print(body.equations[-1])
-    dvy/dt*m = frame_a_fy + m*world_g*world_ny
+    dvy/dt*m = frame_a_fy + m*world_gy
     """
 
     parameters = {"m": 1.0, "I": 0.1}
@@ -59,11 +60,11 @@ class Body(Component):
     def build(self) -> None:
         check_value(self, "m")
         check_value(self, "I", strict=False)
-        point = self.values["I"] == 0 and isinstance(self.values["I"], (int, float))
+        point = number(self.values["I"]) == 0
         frame = self.add_port("frame_a", FRAME)
         m, inertia = self.param("m"), self.param("I")
-        # the world's flattened parameters: global names, which flattening leaves as they are
-        g, nx, ny = (sympy.Symbol(f"{self.world}_{p}") for p in ("g", "nx", "ny"))
+        # the world's flattened variables: global names, which flattening leaves as they are
+        gx, gy = (sympy.Symbol(f"{self.world}_{v}") for v in ("gx", "gy"))
         x, y = self.state("x", "avoid"), self.state("y", "avoid")
         phi = None if point else self.state("phi", "avoid")
         vx, vy = self.state("vx", "avoid"), self.state("vy", "avoid")
@@ -72,7 +73,7 @@ class Body(Component):
         self.equation(frame.y, y)
         self.equation(self.der(x), vx)
         self.equation(self.der(y), vy)
-        stored = m * (vx**2 + vy**2) / 2 - m * g * (nx * x + ny * y)
+        stored = m * (vx**2 + vy**2) / 2 - m * (gx * x + gy * y)
         if point:
             self.equation(frame.tau, 0)
         else:
@@ -80,8 +81,8 @@ class Body(Component):
             self.equation(self.der(phi), w)
             self.equation(inertia * self.der(w), frame.tau)
             stored += inertia * w**2 / 2
-        self.equation(m * self.der(vx), frame.fx + m * g * nx)
-        self.equation(m * self.der(vy), frame.fy + m * g * ny)
+        self.equation(m * self.der(vx), frame.fx + m * gx)
+        self.equation(m * self.der(vy), frame.fy + m * gy)
         self.energy("stored", stored)
 
 
