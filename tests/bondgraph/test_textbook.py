@@ -920,3 +920,18 @@ def test_floats_stay_floats():
     assert any(isinstance(a, sp.Float) for a in dp.atoms(sp.Number))
     vals = {F: 1.0, p_m: 2.0, m: 4.0, q_k: 0.03}
     np.testing.assert_allclose(float(dp.xreplace(vals)), 1.0 - 0.5 * 2.0 / 4.0 - 100.0 * 0.03)
+
+
+def test_parameter_defaults_in_other_parameters_nest():
+    """R2 = R3/2 with R3 = 4*R1 and R1 = 10: the RC charges with tau = 20*C1; a default
+    that refers to itself is named."""
+    bg = bs.BondGraph.from_text("param R1 = 10\nparam R2 = R3/2\nparam R3 = 4*R1\n"
+                                "param C1 = 1e-3\nSe:u -> 1:i\n1:i -> R:R2\n1:i -> C:C1")
+    system = bg.state_equations()
+    assert {p.name for p in system.params} == {"R1", "R2", "R3", "C1"}
+    res = system.simulate(0.1, inputs={"u": 1.0}, rtol=1e-10, atol=1e-14)
+    assert res["q_C1"][-1] == pytest.approx(1e-3 * (1 - np.exp(-0.1 / 0.02)), rel=1e-8)
+    loop = bs.BondGraph.from_text("param R2 = R3/2\nparam R3 = 4*R2\nSe:u -> 1:i\n"
+                                  "1:i -> R:R2\n1:i -> C:C1").state_equations()
+    with pytest.raises(bs.ModelError, match="R2 = R3/2 is not a number"):
+        loop.simulate(0.1, params={"C1": 1.0})

@@ -89,6 +89,8 @@ class _Namespace:
             if isinstance(default, str):
                 default = parse_expression(default)
             self.params[symbol] = default
+            for other in sympy.sympify(default).free_symbols if default is not None else ():
+                self.param(other.name)  # a default in other parameters brings them along
         return symbol
 
     def resolver(self, local: Mapping[str, sympy.Expr]) -> Callable[[str], sympy.Expr]:

@@ -188,15 +188,19 @@ class CompiledSystem:
         if missing:
             raise ModelError(f"no value for parameter(s) {', '.join(missing)}; pass params=")
         exact = {s: as_expression(v) for s, v in chosen.items()}
-        vector = []
-        for symbol in self.params:
-            try:
-                vector.append(float(exact[symbol].xreplace(exact)))
-            except TypeError:
-                raise ModelError(
-                    f"parameter {symbol.name} = {chosen[symbol]} is not a number"
-                ) from None
-        return vector
+        numbers = {s: v for s, v in exact.items() if v.is_number}
+        pending = {s: v for s, v in exact.items() if not v.is_number}
+        while pending:  # defaults in other parameters, nested to any depth
+            solved = {s: e for s, e in ((s, v.xreplace(numbers)) for s, v in pending.items())
+                      if e.is_number}
+            if not solved:
+                symbol = next(s for s in self.params if s in pending)
+                raise ModelError(f"parameter {symbol.name} = {chosen[symbol]} is not a number "
+                                 "(a default that refers to itself, or to a name without a "
+                                 "value?)")
+            numbers |= solved
+            pending = {s: v for s, v in pending.items() if s not in solved}
+        return [float(numbers[symbol]) for symbol in self.params]
 
     def function(self, exprs: Sequence[Any], name: str = "_custom"):
         """Compile more expressions of this model's symbols into ``fn(t, x, u, p) -> list``.
