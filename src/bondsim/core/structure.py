@@ -157,10 +157,23 @@ def _reference_point(eqset: EquationSet) -> dict:
     return point
 
 
+def _slope(expr: sympy.Expr, v: sympy.Symbol) -> sympy.Expr:
+    """d(expr)/dv, reading the coefficient of the terms linear in `v` directly: sympy's
+    ``diff`` costs about a millisecond even on a small term, and the engine takes one for
+    every equation and unknown of a model (seconds for a thousand components)."""
+    terms = []
+    for term in sympy.Add.make_args(expr):
+        if v in term.free_symbols:
+            coeff, rest = term.as_independent(v, as_Add=False)
+            terms.append(coeff if rest == v else term.diff(v))
+    return sympy.Add(*terms)
+
+
 def _safe(eq: Equation, v: sympy.Symbol, point: dict) -> bool:
     """Whether solving `eq` for `v` divides by something nonzero at `point`."""
     try:
-        value = sympy.sympify(sympy.sympify(eq.residual).diff(v).xreplace(point))
+        slope = _slope(sympy.sympify(eq.lhs), v) - _slope(sympy.sympify(eq.rhs), v)
+        value = sympy.sympify(slope.xreplace(point))
         return bool(value.is_number and value.is_finite and value != 0)
     except (TypeError, ValueError, ZeroDivisionError):
         return False
@@ -219,7 +232,7 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
     if rhs == v and v not in lhs.free_symbols:
         return lhs
     residual = lhs - rhs
-    slope = residual.diff(v)
+    slope = _slope(residual, v)
     if slope == 0:
         raise ModelError(f"the equation of {origin}, {lhs} = {rhs}, does not determine {v}")
     if v not in slope.free_symbols:
@@ -242,9 +255,28 @@ def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], ori
         return None
     zero = {v: 0 for v in unknowns}
     rhs = sympy.Matrix([-r.xreplace(zero) for r in residuals])
-    if jac.det() == 0:
+    if not _regular_somewhere(jac) and jac.det() == 0:
         raise ModelError(f"the algebraic loop through {origins} is singular")
     return [_tidy(s) for s in jac.LUsolve(rhs)]
+
+
+def _regular_somewhere(matrix: sympy.Matrix) -> bool:
+    """Whether `matrix` is clearly nonsingular at one fixed sample point of its symbols, which
+    proves its determinant is not identically zero. The symbolic determinant costs seconds
+    from 4 x 4 with trigonometric entries (a planar linkage), and is only needed when this
+    test cannot decide."""
+    import random
+
+    import numpy as np
+
+    sample = random.Random(0)
+    point = {s: sample.uniform(0.3, 1.7) for s in sorted(matrix.free_symbols, key=str)}
+    try:
+        values = np.array(matrix.xreplace(point).evalf().tolist(), dtype=float)
+        singular = np.linalg.svd(values, compute_uv=False)
+    except (TypeError, ValueError, np.linalg.LinAlgError):
+        return False
+    return bool(np.all(np.isfinite(singular)) and singular[-1] > 1e-8 * singular[0])
 
 
 def _tidy(expr: sympy.Expr) -> sympy.Expr:
@@ -369,61 +401,83 @@ def _energy(eqset: EquationSet, solution: dict, f: list) -> dict:
     rates = dict(zip((derivative_symbol(x) for x in eqset.states), f))
     wanted = {derivative_symbol(z): z for z in eqset.algebraic}
     values = dict(solution)
+    # sets built once, and lookups by term: a set difference over all the variables for
+    # every term made this quadratic in the size of a model (one term a component)
+    inputs, position = set(eqset.inputs), {x: k for k, x in enumerate(eqset.states)}
     for terms in eqset.energy.values():
         for expr in terms.values():
-            for d in sympy.sympify(expr).free_symbols & wanted.keys() - values.keys():
+            for d in [d for d in sympy.sympify(expr).free_symbols
+                      if d in wanted and d not in values]:
                 h = sympy.sympify(solution.get(wanted[d], sympy.nan))
-                if h.free_symbols & set(eqset.inputs) or h.has(sympy.nan):
+                free = h.free_symbols
+                if free & inputs or h.has(sympy.nan):
                     values[d] = sympy.nan
                     continue
-                values[d] = h.diff(eqset.time) + sum(
-                    (h.diff(x) * rates[derivative_symbol(x)] for x in eqset.states
-                     if x in h.free_symbols), sympy.S.Zero)
+                values[d] = _slope(h, eqset.time) + sum(
+                    (_slope(h, x) * rates[derivative_symbol(x)]
+                     for x in sorted(free & position.keys(), key=position.__getitem__)),
+                    sympy.S.Zero)
     return _substitute_energy(eqset.energy, values)
 
 
 def _rate(expr: sympy.Expr, eqset: EquationSet, inputs: list, what: str,
-          promoted: list) -> sympy.Expr:
+          promoted: list, roles: tuple[set, set] | None = None) -> sympy.Expr:
     """d(expr)/dt through the derivatives the equation set knows (chain rule).
 
     States and algebraic variables that were states carry their derivative symbols; an input
     gets a new input ``<name>_dot`` (appended to `inputs`). An algebraic variable without a
     derivative is promoted to a state (appended to `promoted`): its derivative becomes an
     unknown and the equation that fixed it becomes a constraint among the states, which the
-    next round reduces (Pantelides' differentiation, one round at a time).
+    next round reduces (Pantelides' differentiation, one round at a time). `roles` is
+    ``(set(eqset.states), set(eqset.algebraic))`` when the caller has them (one call a
+    constrained state would otherwise make index reduction quadratic).
     """
-    unknown = set(eqset.algebraic) - set(promoted)
-    rate = expr.diff(eqset.time)
+    states, algebraic = roles or (set(eqset.states), set(eqset.algebraic))
+    before = set(promoted)
+
+    def unknown(z: sympy.Symbol) -> bool:
+        return z in algebraic and z not in before
+
+    rate = _slope(expr, eqset.time)
     for v in sorted(expr.free_symbols, key=lambda s: s.name):
         if v == eqset.time or v in eqset.params:
             continue
-        if v in eqset.states or v in promoted or derivative_symbol(v) in unknown:
-            rate += expr.diff(v) * derivative_symbol(v)
+        if v in states or v in promoted or unknown(derivative_symbol(v)):
+            rate += _slope(expr, v) * derivative_symbol(v)
         elif v in eqset.inputs:
             u_dot = sympy.Symbol(f"{v.name}_dot")
             if u_dot not in inputs:
                 warnings.warn(f"{what} depends on the input {v}; its derivative enters as the "
                               f"input {u_dot}", stacklevel=5)
                 inputs.append(u_dot)
-            rate += expr.diff(v) * u_dot
-        elif v in unknown:
+            rate += _slope(expr, v) * u_dot
+        elif unknown(v):
             promoted.append(v)
-            rate += expr.diff(v) * derivative_symbol(v)
+            rate += _slope(expr, v) * derivative_symbol(v)
     return rate
 
 
-def _candidates(g: sympy.Expr, eqset: EquationSet, taken: list) -> list[sympy.Symbol]:
+def _candidates(g: sympy.Expr, eqset: EquationSet, taken,
+                ranks: tuple[dict, dict] | None = None) -> list[sympy.Symbol]:
     """States `g` could determine, in the order to try them: those to avoid (derivative
     causality) first, then the latest added, the preferred last; never those forced to
-    stay states."""
-    involved = g.free_symbols & set(eqset.states)
+    stay states. `ranks` is `_ranks(eqset)` when the caller has it (one call a constraint
+    would otherwise make index reduction quadratic in the states)."""
+    position, avoid = ranks or _ranks(eqset)
     keep = set(eqset.prefer_states)
-    order = [x for x in eqset.prefer_dependent if x in involved]
-    order += [x for x in reversed(eqset.states) if x in involved and x not in order
-              and x not in keep]
-    order += [x for x in reversed(eqset.states) if x in involved and x in keep
-              and x not in order]
-    return [x for x in order if x not in taken and x not in eqset.always_states]
+    involved = [x for x in g.free_symbols if x in position]
+    first = sorted((x for x in involved if x in avoid), key=avoid.__getitem__)
+    rest = sorted((x for x in involved if x not in avoid), key=lambda x: (x in keep,
+                                                                           -position[x]))
+    return [x for x in first + rest if x not in taken and x not in eqset.always_states]
+
+
+def _ranks(eqset: EquationSet) -> tuple[dict, dict]:
+    """The position of every state, and of every state to avoid in `prefer_dependent`."""
+    avoid: dict = {}
+    for k, x in enumerate(eqset.prefer_dependent):
+        avoid.setdefault(x, k)
+    return {x: k for k, x in enumerate(eqset.states)}, avoid
 
 
 def _no_state_left(g: sympy.Expr, eqset: EquationSet) -> ModelError:
@@ -447,20 +501,28 @@ def _solve_sequentially(constraints, eqset: EquationSet):
     (states, values), or (None, None) when some constraint is not linear in any free state.
     """
     solved: dict = {}
+    users: dict = {}  # symbol -> the solved states whose value holds it (may be stale)
+    ranks = _ranks(eqset)
     for eq, g in constraints:
         g = sympy.expand(g.xreplace(solved))
         if g == 0:
             continue  # implied by the others: a redundant constraint (a closed kinematic loop)
-        candidates = _candidates(g, eqset, list(solved))
+        candidates = _candidates(g, eqset, solved, ranks)
         if not candidates:
             if not g.free_symbols & set(eqset.states):
                 raise _contradiction(eq, g)
             raise _no_state_left(g, eqset)  # every state involved must stay one
         for x in candidates:
-            slope = g.diff(x)
+            slope = _slope(g, x)
             if slope != 0 and x not in slope.free_symbols:
                 value = -g.xreplace({x: 0}) / slope
-                solved = {k: v.xreplace({x: value}) for k, v in solved.items()} | {x: value}
+                for k in users.pop(x, ()):  # only the values that hold x change
+                    solved[k] = solved[k].xreplace({x: value})
+                    for s in value.free_symbols:
+                        users.setdefault(s, set()).add(k)
+                solved[x] = value
+                for s in value.free_symbols:
+                    users.setdefault(s, set()).add(x)
                 break
         else:
             return None, None
@@ -507,7 +569,8 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     if values is None:
         chosen = _choose_states(constraints, eqset, states)
         values = _solve_jointly([g for _, g in constraints], chosen)
-    kept = [x for x in eqset.states if x not in chosen]
+    gone = set(chosen)
+    kept = [x for x in eqset.states if x not in gone]
 
     rates = [derivative_symbol(x) for x in chosen]
     inputs = list(eqset.inputs)
@@ -521,15 +584,16 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     algebraic = list(eqset.algebraic) + rates + ([] if dependent else chosen)
     widened = replace(eqset, states=kept, algebraic=algebraic)
     promoted: list[sympy.Symbol] = []
+    roles = (set(kept), set(algebraic))
     for k, x in enumerate(chosen):
         origin = eqset.origins.get(x, x.name)
         if dependent:
-            rate = _rate(dependent[x], widened, inputs, str(x), promoted)
+            rate = _rate(dependent[x], widened, inputs, str(x), promoted, roles)
             equations.append(Equation(rates[k], rate, f"{origin} (constraint rate)", rates[k]))
         else:
             eq, g = constraints[k]
             equations.append(Equation(g, 0, f"{eq.origin} (constraint)", x))
-            equations.append(Equation(_rate(g, widened, inputs, str(x), promoted), 0,
+            equations.append(Equation(_rate(g, widened, inputs, str(x), promoted, roles), 0,
                                       f"{eq.origin} (differentiated constraint)", rates[k]))
     reduced = replace(
         widened,
@@ -539,8 +603,8 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
         inputs=inputs,
         outputs={y: sympy.sympify(e).xreplace(dependent) for y, e in eqset.outputs.items()},
         energy=_substitute_energy(eqset.energy, dependent),
-        prefer_dependent=[x for x in eqset.prefer_dependent if x not in chosen],
-        prefer_states=[x for x in eqset.prefer_states if x not in chosen],
+        prefer_dependent=[x for x in eqset.prefer_dependent if x not in gone],
+        prefer_states=[x for x in eqset.prefer_states if x not in gone],
     )
     record = Differentiation(tuple(eq for eq, _ in constraints), tuple(chosen), tuple(rates),
                              bool(dependent), tuple(promoted))
