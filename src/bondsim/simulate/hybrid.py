@@ -24,6 +24,7 @@ from ..core.symbols import resolve_values
 from ..core.system import System
 from .events import Event
 from .result import SimResult
+from .run import _times
 
 __all__ = ["HybridMode", "Transition", "HybridSystem", "HybridResult", "ModeSegment",
            "simulate_hybrid"]
@@ -555,17 +556,6 @@ def simulate_hybrid(modes: Sequence[HybridMode] | Mapping[str, Any],
 def _subset(values: Mapping, symbols: Sequence[sympy.Symbol]) -> dict:
     names = {s.name for s in symbols}
     return {k: v for k, v in values.items() if getattr(k, "name", k) in names}
-
-
-def _times(t: Any) -> np.ndarray:
-    times = np.atleast_1d(np.asarray(t, dtype=float))
-    if times.size == 1:
-        times = np.linspace(0.0, float(times[0]), 1001)
-    elif times.size == 2:
-        times = np.linspace(times[0], times[1], 1001)
-    if not np.all(np.diff(times) > 0) or not np.all(np.isfinite(times)):
-        raise ModelError("simulation times must be finite and strictly increasing")
-    return times
 
 
 def _slice(res: SimResult, mask: np.ndarray) -> SimResult:
