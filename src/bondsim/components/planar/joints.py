@@ -102,7 +102,11 @@ class Prismatic(Component):
         self.equation(self.der(s), v)
         self.equation(a.fx + b.fx, 0)
         self.equation(a.fy + b.fy, 0)
-        self.equation(a.tau + b.tau + s * (ex * b.fy - ey * b.fx), 0)
+        # the force across the axis as its own unknown, so that the torque balance (which a
+        # zero stroke s degenerates) is not what fixes the direction of frame_b's force
+        normal = self.variable("f_normal")
+        self.equation(normal, ex * b.fy - ey * b.fx)
+        self.equation(a.tau + b.tau + s * normal, 0)
         axial = ex * b.fx + ey * b.fy  # what frame_b pushes back along the axis
         if self.use_flange:
             flange = self.add_port("flange_a", TRANSLATIONAL)
