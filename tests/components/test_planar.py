@@ -21,6 +21,7 @@ from bondsim.components.planar import (
     Prismatic,
     Revolute,
     SpringDamper,
+    Torque,
     World,
     WorldForce,
 )
@@ -175,6 +176,31 @@ def test_a_world_force_drives_a_free_body_with_one_input_per_component():
     assert float(rates["body_vx"].xreplace(point)) == pytest.approx(1.5)
     assert float(rates["body_vy"].xreplace(point)) == pytest.approx(-0.5)
     assert float(rates["body_w"].xreplace(point)) == 0
+
+
+def test_a_torque_spins_a_free_body_and_supplies_its_power():
+    m = Model("spun")
+    w, body, motor = m.add(World("world", g=0.0), Body("body", m=2.0, I="I"), Torque("motor"))
+    m.connect(motor.frame_b, body.frame_a)
+    system = m.system()
+    rates = dict(zip((s.name for s in system.states), system.f))
+    assert rates["body_w"] == sp.Symbol("motor") / sp.Symbol("I")
+    assert system.energy["supplied"]["motor"] == sp.Symbol("motor") * sp.Symbol("body_w")
+
+
+def test_a_slider_on_a_spring_through_the_prismatic_flange_oscillates_at_sqrt_c_over_m():
+    """A block on a horizontal rail (numeric defaults), its flange on a translational spring:
+    order 2 in the joint coordinates, eigenvalues +-j sqrt(c/m)."""
+    m = Model("slider")
+    w, g, rail, block = m.add(World("world"), Fixed("ground"), Prismatic("rail", use_flange=True),
+                              Body("block", m=2.0, I=0.1))
+    spring, wall = m.add(tr.Spring("k", c=50.0), tr.Fixed("wall"))
+    chain(m, (g.frame, rail.frame_a), (rail.frame_b, block.frame_a),
+          (rail.flange_a, spring.flange_b), (spring.flange_a, wall.flange))
+    system = m.system()
+    assert system.states == list(sp.symbols("rail_s rail_v"))
+    eig = np.sort(np.linalg.eigvals(system.linearize().numeric().A).imag)
+    np.testing.assert_allclose(eig, [-5.0, 5.0], rtol=1e-12)
 
 
 # --- a double pendulum ------------------------------------------------------------------------
