@@ -6,6 +6,11 @@ Bodies feel the gravity of the `World` named ``"world"``; joints keep their coor
 states (``select="prefer"``) and bodies' absolute coordinates are eliminated
 (``select="avoid"``), so a chain of bodies on joints reduces to the joint coordinates.
 
+A parameter given as a number becomes a parameter symbol with that default
+(``rod_rx = 0.0``); given as text (``rx="0"``, ``ry="-l1"``) it enters the equations as
+written, which keeps the reduced equations of long chains compact (and lets a component model
+share parameter names with a Lagrangian one).
+
 Examples
 --------
 A pendulum: a point mass on a rod of length 0.5 hanging from a hinge.

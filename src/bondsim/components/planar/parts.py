@@ -19,8 +19,8 @@ class Body(Component):
 
     States ``x``, ``y``, ``phi``, ``vx``, ``vy``, ``w``, all ``select="avoid"``: when the body
     hangs on joints its absolute coordinates are what the engine eliminates, so the joint
-    coordinates stay states. ``I=0`` (the number) makes a point mass: no rotational states,
-    no torque taken, its angle is the one of the frame it is attached to.
+    coordinates stay states. ``I=0`` (a number, or the text ``"0"``) makes a point mass: no
+    rotational states, no torque taken, its angle is the one of the frame it is attached to.
 
     Gravity is the one of the `World` named `world` (its variables ``<world>_gx``,
     ``<world>_gy``; without a World they are parameters without values). Stored energy:
