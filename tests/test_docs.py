@@ -14,7 +14,8 @@ BLOCK = re.compile(r"```python\n(.*?)```", re.S)
 @pytest.mark.parametrize("page", PAGES, ids=[p.name for p in PAGES])
 def test_python_blocks_run(page, tmp_path, monkeypatch):
     blocks = BLOCK.findall(page.read_text(encoding="utf-8"))
-    monkeypatch.chdir(ROOT)  # pages refer to examples/ by relative path
+    (tmp_path / "examples").symlink_to(ROOT / "examples")  # pages refer to examples/
+    monkeypatch.chdir(tmp_path)  # and may write files
     namespace: dict = {"__name__": "__docs__"}
     for k, block in enumerate(blocks, start=1):
         try:
