@@ -20,6 +20,7 @@ from bondsim.components.planar import (
     FixedTranslation,
     Prismatic,
     Revolute,
+    Spring,
     SpringDamper,
     Torque,
     World,
@@ -161,6 +162,18 @@ def test_a_free_body_on_a_spring_damper_balances_its_energy_and_spins_freely():
     balance = res.energy_balance()
     assert balance.dissipated[-1] > 0.1
     assert balance.relative_residual < 1e-6
+
+
+def test_a_body_hangs_on_a_spring_where_the_hand_calculation_says():
+    """At rest straight below the anchor, stretched to s0 + m g / c: no force left."""
+    m = Model("hanging")
+    w, g, k, body = m.add(World("world"), Fixed("ground"), Spring("k", c=40.0, s_unstretched=0.5),
+                          Body("body", m=2.0, I=0.1))
+    chain(m, (g.frame, k.frame_a), (k.frame_b, body.frame_a))
+    system = m.system()
+    rest = {p: v for p, v in system.params.items()} | {x: 0 for x in system.states}
+    rest[sp.Symbol("body_y")] = -(0.5 + 2.0 * 9.81 / 40.0)
+    assert [float(e.xreplace(rest)) for e in system.f] == pytest.approx([0] * 6, abs=1e-12)
 
 
 def test_a_world_force_drives_a_free_body_with_one_input_per_component():
