@@ -9,6 +9,7 @@ coordinates of its ``frame_a``; gravity is ``g`` along -y. Parameters are given 
 import numpy as np
 import pytest
 import sympy as sp
+from scipy.integrate import solve_ivp
 
 import bondsim as bs
 from bondsim.components import FRAME, ConnectorType, Model
@@ -131,6 +132,28 @@ def test_small_swings_of_a_pendulum_with_numeric_defaults_have_the_textbook_peri
     period = np.mean(np.diff(crossings))
     expected = 2 * np.pi * np.sqrt((0.05 + 2.0 * 0.25) / (2.0 * 9.81 * 0.5))
     assert period == pytest.approx(expected, rel=1e-5)
+
+
+def test_a_pendulum_swings_over_the_top_without_a_singular_configuration():
+    """A rod with both offsets nonzero (rx, ry parameters), started near the top: it passes
+    the horizontal again and again, where a solution that divided by a coefficient such as
+    ry*cos(phi) would break down. The angle from the downward vertical, psi = phi +
+    atan2(rx, -ry), obeys psi'' = -(g/L) sin(psi) with L = |(rx, ry)|."""
+    m_ = Model("pendulum")
+    w, g, hinge, rod, bob = m_.add(World("world"), Fixed("ground"), Revolute("hinge"),
+                                   FixedTranslation("rod", rx=0.3, ry=-0.4),
+                                   Body("bob", m=1.0, I=0.0))
+    chain(m_, (g.frame, hinge.frame_a), (hinge.frame_b, rod.frame_a),
+          (rod.frame_b, bob.frame_a))
+    offset, length = np.arctan2(0.3, 0.4), 0.5
+    t = np.linspace(0, 5, 501)
+    res = m_.system().simulate(t, x0={"hinge_phi": np.radians(170) - offset}, rtol=1e-10,
+                               atol=1e-12)
+    reference = solve_ivp(lambda _, y: [y[1], -9.81 / length * np.sin(y[0])], (0, 5),
+                          [np.radians(170), 0.0], t_eval=t, rtol=1e-11, atol=1e-12)
+    psi = res["hinge_phi"] + offset
+    assert np.count_nonzero(np.diff(np.sign(np.cos(psi)))) >= 4  # through the horizontal
+    np.testing.assert_allclose(psi, reference.y[0], atol=1e-6)
 
 
 def test_a_damped_pendulum_balances_its_energy():
@@ -294,6 +317,30 @@ def test_double_inverted_pendulum_on_a_cart_has_order_six_equal_to_lagrange_and_
     expected = np.sort_complex(np.linalg.eigvals(reference.linearize().numeric(DIP).A))
     np.testing.assert_allclose(eig, expected, atol=1e-8)
     assert np.max(eig.real) > 1  # upright is unstable
+
+
+def test_double_inverted_pendulum_with_numeric_geometry_is_defined_upright():
+    """The same cart and rods with numbers for the geometry (rx = 0 is a true zero at the
+    engine's reference point): still defined at rest upright, with the same modes."""
+    m = Model("dip_numbers")
+    w, g, rail, cart, push = m.add(World("world"), Fixed("ground"),
+                                   Prismatic("rail", use_flange=True, rx=1.0, ry=0.0),
+                                   Body("cart", m=1.0, I=0.0), tr.Force("F"))
+    j1, rod1, b1 = m.add(Revolute("j1"), FixedTranslation("rod1", rx=0.0, ry=0.6),
+                         Body("b1", m=0.3, I=0.0))
+    j2, rod2, b2 = m.add(Revolute("j2"), FixedTranslation("rod2", rx=0.0, ry=0.4),
+                         Body("b2", m=0.2, I=0.0))
+    chain(m, (g.frame, rail.frame_a), (rail.frame_b, cart.frame_a), (push.flange, rail.flange_a),
+          (cart.frame_a, j1.frame_a), (j1.frame_b, rod1.frame_a), (rod1.frame_b, b1.frame_a),
+          (b1.frame_a, j2.frame_a), (j2.frame_b, rod2.frame_a), (rod2.frame_b, b2.frame_a))
+    ours = m.system()
+    defaults = {p: v for p, v in ours.params.items() if v is not None}
+    upright = ours.f.xreplace({s: 0 for s in ours.states} | defaults | {ours.inputs[0]: 0})
+    assert all(float(v) == 0 for v in upright)
+    eig = np.sort_complex(np.linalg.eigvals(ours.linearize().numeric().A))
+    expected = np.sort_complex(np.linalg.eigvals(
+        lagrangian_double_inverted_pendulum().linearize().numeric(DIP).A))
+    np.testing.assert_allclose(eig, expected, atol=1e-8)
 
 
 # --- the crane crab ---------------------------------------------------------------------------

@@ -85,6 +85,7 @@ class Component:
         self.variables: list[sympy.Symbol] = []
         self.selection: dict[sympy.Symbol, str] = {}
         self.energy_terms: dict[str, list[sympy.Expr]] = {}
+        self._constants: set[str] = set()
         self.equations: list[Equation] = []
         self.build()
 
@@ -140,8 +141,28 @@ class Component:
 
     def param(self, name: str) -> sympy.Symbol:
         """The local symbol of a parameter (its value is put in when flattening)."""
+        return sympy.Symbol(self._parameter(name))
+
+    def _parameter(self, name: str) -> str:
         if name not in self.parameters:
             raise ModelError(f"{type(self).__name__} has no parameter {name!r}")
+        return name
+
+    def constant(self, name: str) -> sympy.Expr:
+        """A parameter whose number is structural (a fixed frame's angle, a joint's axis, a
+        rod's zero offset): the number itself in the equations, so the terms it cancels
+        vanish, and no parameter of the model. Given as text or sympy, it stays symbolic.
+
+        Examples
+        --------
+        >>> from bondsim.components.planar import Fixed
+        >>> [str(eq) for eq in Fixed("ground", x=0.0, y="h").equations][:2]
+        ['frame_x = 0.0', 'frame_y = y']
+        """
+        value = self.values[self._parameter(name)]
+        if isinstance(value, (int, float, sympy.Number)) and not isinstance(value, bool):
+            self._constants.add(name)
+            return sympy.sympify(value)
         return sympy.Symbol(name)
 
     @staticmethod
@@ -198,6 +219,8 @@ class Component:
             pairs = tuple((names[a], names[f]) for a, f in port.pairs)
             out.ports[port] = (pairs, f"{path}.{port.name}")
         for key, value in self.values.items():
+            if key in self._constants:
+                continue  # its number is in the equations already
             local = sympy.Symbol(key)
             if value is None and key in self.signals:
                 name = path if len(self.signals) == 1 else f"{path}_{key}"

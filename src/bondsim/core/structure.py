@@ -137,10 +137,12 @@ def _match(eqset: EquationSet, rows) -> tuple[dict, dict]:
         # First match along "safe" edges only: an equation is solved for a variable whose
         # coefficient vanishes at the origin (H*cos(theta) = V*sin(theta) for V) only when
         # nothing else is possible, so that the solved model stays defined at rest.
-        safe = list(rows)
+        # Augmenting paths may move any equation, hinted ones included, so every row keeps
+        # only its safe edges (and its hint).
         reference = _reference_point(eqset)
-        for i in free:
-            safe[i] = [v for v in rows[i] if _safe(eqset.equations[i], v, reference)]
+        safe = [[v for v in row if v == var_of_eq.get(i) or _safe(eqset.equations[i], v,
+                                                                    reference)]
+                for i, row in enumerate(rows)]
         for i in free:
             _augment(i, safe, var_of_eq, eq_of_var)
         for i in free:
@@ -150,10 +152,11 @@ def _match(eqset: EquationSet, rows) -> tuple[dict, dict]:
 
 
 def _reference_point(eqset: EquationSet) -> dict:
-    """States, unknowns, inputs and time at zero, parameters at their default or one."""
+    """States, unknowns, inputs and time at zero, parameters at their default (one when they
+    have no numeric default)."""
     point = {s: 0 for s in [*eqset.states, *eqset.unknowns, *eqset.inputs, eqset.time]}
     for p, default in eqset.params.items():
-        point[p] = default if isinstance(default, (int, float)) and default else 1
+        point[p] = default if isinstance(default, (int, float, sympy.Number)) else 1
     return point
 
 
@@ -247,8 +250,13 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
     return None
 
 
-def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], origins: str):
-    """Solve equations linear in `unknowns`; None when they are not linear."""
+_CRAMER_UP_TO = 6  # unknowns of a linear loop solved by the adjugate when coefficients vary
+
+
+def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], origins: str,
+                  varying: set = frozenset()):
+    """Solve equations linear in `unknowns`; None when they are not linear. `varying` are
+    the symbols that change along a run (states, inputs, time)."""
     names = set(unknowns)
     jac = sympy.Matrix([[r.diff(v) for v in unknowns] for r in residuals])
     if any(entry.free_symbols & names for entry in jac):
@@ -257,6 +265,13 @@ def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], ori
     rhs = sympy.Matrix([-r.xreplace(zero) for r in residuals])
     if not _regular_somewhere(jac) and jac.det() == 0:
         raise ModelError(f"the algebraic loop through {origins} is singular")
+    if varying and len(unknowns) <= _CRAMER_UP_TO and any(
+            entry.free_symbols & varying for entry in jac):
+        # Coefficients that change along the motion (cos(phi)): LU would divide by pivots
+        # that vanish somewhere the loop is regular. adj(J) b / det(J) divides by the
+        # determinant alone, which vanishes only where the loop is truly singular.
+        det = jac.det(method="berkowitz")
+        return [_tidy(s / det) for s in jac.adjugate(method="berkowitz") * rhs]
     return [_tidy(s) for s in jac.LUsolve(rhs)]
 
 
@@ -281,9 +296,24 @@ def _regular_somewhere(matrix: sympy.Matrix) -> bool:
 
 def _tidy(expr: sympy.Expr) -> sympy.Expr:
     """One rational function for a loop's solution, while that stays cheap."""
-    if sympy.count_ops(expr) > 150:
+    if _additions_exceed(expr, 150) or sympy.count_ops(expr) > 150:
         return expr
     return sympy.factor_terms(sympy.cancel(expr))
+
+
+def _additions_exceed(expr: sympy.Expr, limit: int) -> bool:
+    """Whether the sums in `expr` hold more than `limit` additions, a lower bound of
+    ``count_ops`` that stops early: counting all the operations of a large loop solution
+    took seconds a call (a chain of three planar links)."""
+    count, stack = 0, [expr]
+    while stack:
+        node = stack.pop()
+        if node.is_Add:
+            count += len(node.args) - 1
+            if count > limit:
+                return True
+        stack.extend(node.args)
+    return False
 
 
 def _tear(dependencies) -> list[int]:
@@ -303,14 +333,17 @@ def _tear(dependencies) -> list[int]:
             graph.remove_node(best)
 
 
-def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict):
+def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
+                varying: set = frozenset()):
     """Solve an algebraic loop by tearing.
 
     The torn unknowns stay symbolic while the other equations are solved in causal order;
     the torn equations then form a small system in the torn unknowns only, solved exactly
-    when it is linear. Returns (solutions, algebraic variables, residuals): when the small
-    system is nonlinear its unknowns are kept as algebraic variables and everything else is
-    expressed through them.
+    when it is linear. An equation whose coefficient of its unknown changes along the motion
+    (depends on `varying`: states, inputs, time) is torn too, so that nothing is divided by a
+    coefficient that vanishes at some configuration. Returns (solutions, algebraic variables,
+    residuals): when the small system is nonlinear its unknowns are kept as algebraic
+    variables and everything else is expressed through them.
     """
     import networkx as nx
 
@@ -324,6 +357,10 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict):
             if index[v] != i:
                 dependencies.add_edge(index[v], i)
     tears = _tear(dependencies)
+    moving = varying | set(unknowns)
+    tears = sorted(set(tears) | {
+        i for i, (lhs, rhs) in enumerate(sides)
+        if _slope(lhs - rhs, unknowns[i]).free_symbols & moving})
     torn = [unknowns[i] for i in tears]
     dependencies.remove_nodes_from(tears)
     local: dict = {}
@@ -336,7 +373,7 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict):
             return {}, list(unknowns), residuals
         local[unknowns[i]] = value
     residuals = [(sides[i][0] - sides[i][1]).xreplace(local) for i in tears]
-    values = _solve_linear(residuals, torn, origins)
+    values = _solve_linear(residuals, torn, origins, varying)
     if values is None:
         return local, torn, residuals
     solved = dict(zip(torn, values))
@@ -345,6 +382,7 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict):
 
 def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None):
     """Substitute in causal order; return (solutions, algebraic variables, residuals)."""
+    varying = {*eqset.states, *eqset.inputs, eqset.time}
     solution: dict = {}
     algebraic: list = []
     residuals: list = []
@@ -360,7 +398,8 @@ def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None):
             else:
                 solution[v] = value
             continue
-        solved, kept, kept_residuals = _solve_loop(eqs, list(block.unknowns), solution)
+        solved, kept, kept_residuals = _solve_loop(eqs, list(block.unknowns), solution,
+                                                   varying)
         solution.update(solved)
         algebraic.extend(kept)
         residuals.extend(kept_residuals)

@@ -81,6 +81,7 @@ class World(Component):
         Usually ``"world"``.
     g : float, default 9.81
     nx, ny : float, default 0, -1
+        The direction of gravity; numbers are put in the equations as they are.
         The direction of gravity, a unit vector (default: along -y).
 
     Raises
@@ -91,7 +92,7 @@ class World(Component):
     Examples
     --------
     >>> [str(eq) for eq in World("world").equations]
-    ['gx = g*nx', 'gy = g*ny']
+    ['gx = 0', 'gy = -1.0*g']
     """
 
     parameters = {"g": 9.81, "nx": 0.0, "ny": -1.0}
@@ -99,18 +100,20 @@ class World(Component):
     def build(self) -> None:
         check_value(self, "g", strict=False)
         check_unit(self, "nx", "ny")
-        g, nx, ny = (self.param(p) for p in ("g", "nx", "ny"))
+        g, nx, ny = self.param("g"), self.constant("nx"), self.constant("ny")
         self.equation(self.variable("gx"), g * nx)
         self.equation(self.variable("gy"), g * ny)
 
 
 class Fixed(Component):
-    """A frame fixed in the world at ``(x, y)`` with angle ``phi``.
+    """A frame fixed in the world at ``(x, y)`` with angle ``phi``. Numbers are put in the
+    equations as they are (a fixed frame's place is structural); text such as ``y="h"``
+    keeps a parameter.
 
     Examples
     --------
-    >>> [str(eq) for eq in Fixed("ground", x=1.0).equations]
-    ['frame_x = x', 'frame_y = y', 'frame_phi = phi']
+    >>> [str(eq) for eq in Fixed("ground", x=1.0, phi="phi0").equations]
+    ['frame_x = 1.00000000000000', 'frame_y = 0.0', 'frame_phi = phi']
     """
 
     parameters = {"x": 0.0, "y": 0.0, "phi": 0.0}
@@ -118,4 +121,4 @@ class Fixed(Component):
     def build(self) -> None:
         frame = self.add_port("frame", FRAME)
         for variable, value in zip(frame.across, ("x", "y", "phi")):
-            self.equation(variable, self.param(value))
+            self.equation(variable, self.constant(value))

@@ -70,7 +70,8 @@ class Prismatic(Component):
     name : str
     use_flange : bool, default False
     rx, ry : float, default 1, 0
-        The axis in ``frame_a`` coordinates, a unit vector.
+        The axis in ``frame_a`` coordinates, a unit vector (numbers are put in the
+        equations as they are: the axis is structural).
 
     Raises
     ------
@@ -95,7 +96,7 @@ class Prismatic(Component):
         a = self.add_port("frame_a", FRAME)
         b = self.add_port("frame_b", FRAME)
         s, v = self.state("s", "prefer"), self.state("v", "prefer")
-        ex, ey = rotate(a.phi, self.param("rx"), self.param("ry"))
+        ex, ey = rotate(a.phi, self.constant("rx"), self.constant("ry"))  # a fixed axis
         self.equation(b.x, a.x + s * ex)
         self.equation(b.y, a.y + s * ey)
         self.equation(b.phi, a.phi)

@@ -94,13 +94,14 @@ class FixedTranslation(Component):
     ----------
     name : str
     rx, ry : float, default 1, 0
-        The position of ``frame_b`` in ``frame_a`` coordinates.
+        The position of ``frame_b`` in ``frame_a`` coordinates; a number 0 is structural
+        (the terms it cancels vanish), other values are parameters.
 
     Examples
     --------
     >>> rod = FixedTranslation("rod", rx=0.0, ry=-0.5)
     >>> print(rod.equations[0])
-    frame_b_x = frame_a_x + rx*cos(frame_a_phi) - ry*sin(frame_a_phi)
+    frame_b_x = frame_a_x - ry*sin(frame_a_phi)
     """
 
     parameters = {"rx": 1.0, "ry": 0.0}
@@ -108,7 +109,9 @@ class FixedTranslation(Component):
     def build(self) -> None:
         a = self.add_port("frame_a", FRAME)
         b = self.add_port("frame_b", FRAME)
-        rx, ry = rotate(a.phi, self.param("rx"), self.param("ry"))
+        rx, ry = (self.constant(k) if number(self.values[k]) == 0 else self.param(k)
+                  for k in ("rx", "ry"))  # a zero offset is structural: its terms vanish
+        rx, ry = rotate(a.phi, rx, ry)
         self.equation(b.x, a.x + rx)
         self.equation(b.y, a.y + ry)
         self.equation(b.phi, a.phi)
