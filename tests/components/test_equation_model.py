@@ -29,8 +29,8 @@ def test_rack_and_pinion_structural_singularity_is_reduced_to_order_two():
     # round 1 differentiates the rolling condition, round 2 the rack's velocity law
     assert sorting.constrained == ("x = r*theta", "der(x) = v")
     x, v = sp.symbols("x v")
-    assert [(step.states, step.eliminated) for step in sorting.reductions] == [
-        ((x,), True), ((v,), True)]
+    assert [(step.states, step.kept) for step in sorting.reductions] == [((x,), ()),
+                                                                          ((v,), ())]
     assert [step.dummy_derivatives for step in sorting.reductions] == [
         (bs.core.symbols.derivative_symbol(x),), (bs.core.symbols.derivative_symbol(v),)]
     report = str(sorting)

@@ -343,6 +343,50 @@ def test_double_inverted_pendulum_with_numeric_geometry_is_defined_upright():
     np.testing.assert_allclose(eig, expected, atol=1e-8)
 
 
+# --- a closed kinematic loop ------------------------------------------------------------------
+
+def slider_crank():
+    """Crank (length 0.1, point mass 1 at its end) on a hinge, connecting rod (length 0.3,
+    point mass 0.5 at its end) whose end slides along x: the loop closes at the slider."""
+    m = Model("slider_crank")
+    w, ground, crank_j, crank, crank_b = m.add(
+        World("world"), Fixed("ground"), Revolute("crank_j"),
+        FixedTranslation("crank", rx=0.1, ry=0.0), Body("crank_b", m=1.0, I=0.0))
+    rod_j, rod, rod_b = m.add(Revolute("rod_j"), FixedTranslation("rod", rx=0.3, ry=0.0),
+                              Body("rod_b", m=0.5, I=0.0))
+    slide_j, slider, guide = m.add(Revolute("slide_j"), Prismatic("slider", rx=1.0, ry=0.0),
+                                   Fixed("guide"))
+    chain(m, (ground.frame, crank_j.frame_a), (crank_j.frame_b, crank.frame_a),
+          (crank.frame_b, crank_b.frame_a), (crank.frame_b, rod_j.frame_a),
+          (rod_j.frame_b, rod.frame_a), (rod.frame_b, rod_b.frame_a),
+          (rod.frame_b, slide_j.frame_a), (guide.frame, slider.frame_a),
+          (slider.frame_b, slide_j.frame_b))
+    return m
+
+
+def test_a_slider_crank_closes_its_loop_with_one_degree_of_freedom_and_moves_as_lagrange():
+    """The loop closure 0.1 sin(phi1) + 0.3 sin(phi1 + phi2) = 0 is nonlinear in every
+    joint angle: the rod angle is kept algebraic (Newton on it in an ODE method, or IDA).
+    Lagrange with the crank angle: the slider at x = r cos(phi) + sqrt(L^2 - r^2 sin^2)."""
+    system = slider_crank().system()
+    assert system.states == list(sp.symbols("crank_j_phi crank_j_w"))
+    assert [z.name for z in system.algebraic] == ["rod_j_phi"]
+    phi, phid = sp.symbols("phi phi_dot")
+    xs = 0.1 * sp.cos(phi) + sp.sqrt(0.09 - 0.01 * sp.sin(phi)**2)
+    lagrange = bs.lagrangian([phi], T=(1.0 * 0.01 * phid**2 + 0.5 * (xs.diff(phi) * phid)**2) / 2,
+                             V=1.0 * 9.81 * 0.1 * sp.sin(phi))
+    t = np.linspace(0, 2, 201)
+    start = 0.5
+    rod = -start - np.arcsin(-np.sin(start) / 3)  # closes the loop
+    reference = lagrange.simulate(t, x0={"phi": start, "phi_dot": 2.0}, rtol=1e-10,
+                                  atol=1e-12)
+    for method in ("LSODA", "IDA"):
+        res = system.simulate(t, x0={"crank_j_phi": start, "crank_j_w": 2.0},
+                              z0={"rod_j_phi": rod}, method=method, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(res["crank_j_phi"], reference["phi"], atol=1e-6)
+        assert res.energy_balance().relative_residual < 1e-6
+
+
 # --- the crane crab ---------------------------------------------------------------------------
 
 def crane():

@@ -66,8 +66,9 @@ class Sorting:
             lines.append(f"  index reduction, round {k}:")
             lines += [f"    constraint among states, differentiated: {next(texts)}"
                       for _ in step.constraints]
-            how = "eliminated (dependent)" if step.eliminated else "kept algebraic"
-            lines.append(f"    states it determines, {how}: {_names(step.states)}")
+            lines.append(f"    states it determines: {_names(step.states)}")
+            if step.kept:
+                lines.append(f"    kept algebraic (not solved explicitly): {_names(step.kept)}")
             lines.append(f"    dummy derivatives: {_names(step.dummy_derivatives)}")
             if step.promoted:
                 lines.append(f"    promoted to states: {_names(step.promoted)}")

@@ -73,9 +73,10 @@ class Differentiation:
     dummy_derivatives : tuple of sympy.Symbol
         The derivatives of those states, now algebraic unknowns fixed by the differentiated
         constraints.
-    eliminated : bool
-        Whether the constraints were solved for the states explicitly (they became dependent
-        states) or kept, with the states as algebraic variables (a DAE of index 1).
+    kept : tuple of sympy.Symbol
+        The states whose constraint could not be solved for them explicitly: they are kept as
+        algebraic variables with the constraint as residual (a DAE of index 1); the others
+        became dependent states.
     promoted : tuple of sympy.Symbol
         Algebraic variables whose derivative the differentiated constraints need; they became
         states, and the equations that fixed them constraints of the next round.
@@ -84,7 +85,7 @@ class Differentiation:
     constraints: tuple[Equation, ...]
     states: tuple[sympy.Symbol, ...]
     dummy_derivatives: tuple[sympy.Symbol, ...]
-    eliminated: bool
+    kept: tuple[sympy.Symbol, ...]
     promoted: tuple[sympy.Symbol, ...]
 
 
@@ -240,9 +241,9 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
         raise ModelError(f"the equation of {origin}, {lhs} = {rhs}, does not determine {v}")
     if v not in slope.free_symbols:
         return -residual.xreplace({v: 0}) / slope
-    if residual.count(v) == 1:
-        try:
-            solutions = sympy.solve(residual, v)
+    if residual.count(v) == 1:  # one occurrence: an exact inversion, no check needed (the
+        try:  # check of a trigonometric solution took minutes on a linkage)
+            solutions = sympy.solve(residual, v, check=False, simplify=False)
         except (NotImplementedError, ValueError):
             solutions = []
         if len(solutions) == 1:
@@ -536,44 +537,53 @@ def _contradiction(eq: Equation, g: sympy.Expr) -> ModelError:
 def _solve_sequentially(constraints, eqset: EquationSet):
     """Solve the constraints one after the other, each for a state it is linear in, with the
     earlier solutions substituted (so chains such as s1 = s2, s2 = s0 find a state for
-    each); constraints that become identities are redundant and dropped. Returns
-    (states, values), or (None, None) when some constraint is not linear in any free state.
+    each); constraints that become identities are redundant and dropped.
+
+    Returns (solved, rest): state -> value, and the (equation, constraint) pairs linear in
+    no free state (the loop closure of a linkage), with every solution substituted.
     """
     solved: dict = {}
     users: dict = {}  # symbol -> the solved states whose value holds it (may be stale)
     ranks = _ranks(eqset)
-    for eq, g in constraints:
-        g = sympy.expand(g.xreplace(solved))
-        if g == 0:
-            continue  # implied by the others: a redundant constraint (a closed kinematic loop)
-        candidates = _candidates(g, eqset, solved, ranks)
-        if not candidates:
-            if not g.free_symbols & set(eqset.states):
-                raise _contradiction(eq, g)
-            raise _no_state_left(g, eqset)  # every state involved must stay one
-        for x in candidates:
-            slope = _slope(g, x)
-            if slope != 0 and x not in slope.free_symbols:
-                value = -g.xreplace({x: 0}) / slope
-                for k in users.pop(x, ()):  # only the values that hold x change
-                    solved[k] = solved[k].xreplace({x: value})
+    pending = list(constraints)
+    while pending:
+        rest = []
+        for eq, g in pending:
+            g = sympy.expand(g.xreplace(solved))
+            if g == 0:
+                continue  # implied by the others: a redundant constraint (a closed loop)
+            candidates = _candidates(g, eqset, solved, ranks)
+            if not candidates:
+                if not g.free_symbols & set(eqset.states):
+                    raise _contradiction(eq, g)
+                raise _no_state_left(g, eqset)  # every state involved must stay one
+            for x in candidates:
+                slope = _slope(g, x)
+                if slope != 0 and x not in slope.free_symbols:
+                    value = -g.xreplace({x: 0}) / slope
+                    for k in users.pop(x, ()):  # only the values that hold x change
+                        solved[k] = solved[k].xreplace({x: value})
+                        for s in value.free_symbols:
+                            users.setdefault(s, set()).add(k)
+                    solved[x] = value
                     for s in value.free_symbols:
-                        users.setdefault(s, set()).add(k)
-                solved[x] = value
-                for s in value.free_symbols:
-                    users.setdefault(s, set()).add(x)
-                break
-        else:
-            return None, None
-    return list(solved), [_tidy(v) for v in solved.values()]
+                        users.setdefault(s, set()).add(x)
+                    break
+            else:
+                rest.append((eq, g))
+        if len(rest) == len(pending):  # no progress: what is left is nonlinear
+            break
+        pending = rest
+    rest = [(eq, sympy.expand(g.xreplace(solved))) for eq, g in pending]
+    return {x: _tidy(v) for x, v in solved.items()}, [(eq, g) for eq, g in rest if g != 0]
 
 
-def _choose_states(constraints, eqset: EquationSet, states: set) -> list[sympy.Symbol]:
+def _choose_states(constraints, eqset: EquationSet, taken) -> list[sympy.Symbol]:
     chosen: list[sympy.Symbol] = []
     for eq, g in constraints:
-        if not g.free_symbols & states:
+        if not g.free_symbols & set(eqset.states):
             raise _contradiction(eq, g)
-        candidates = _candidates(g, eqset, chosen)
+        candidates = _candidates(g, eqset, [*taken, *chosen])
         if not candidates:
             raise _no_state_left(g, eqset)
         chosen.append(candidates[0])
@@ -581,7 +591,13 @@ def _choose_states(constraints, eqset: EquationSet, states: set) -> list[sympy.S
 
 
 def _solve_jointly(exprs: list, chosen: list):
-    """Nonlinear constraints: one explicit solution, or None (dummy-derivative form)."""
+    """Nonlinear constraints: one explicit solution, or None (dummy-derivative form).
+
+    Only small polynomial systems are handed to ``sympy.solve``: on the trigonometric
+    closure of a linkage it can run for minutes, and it rarely finds a single branch.
+    """
+    if len(chosen) > 3 or not all(sympy.sympify(g).is_polynomial(*chosen) for g in exprs):
+        return None
     try:
         solutions = sympy.solve(exprs, chosen, dict=True)
     except NotImplementedError:
@@ -596,44 +612,45 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     for it explicitly, that state is replaced by the solution everywhere (it becomes a
     dependent state) and its derivative by the chain rule. Otherwise the state becomes an
     algebraic variable fixed by ``g = 0`` and its derivative one fixed by ``dg/dt = 0``: the
-    dummy-derivative form, left to the DAE solver. An algebraic variable whose derivative
-    the chain rule needs (a joint angle written as an unknown) is promoted to a state, so the
-    equation that fixed it becomes a constraint for the next round. Further rounds (in
-    `reduce`) handle the constraints the differentiated ones impose in turn (index 3 of
-    mechanical constraints).
+    dummy-derivative form, left to Newton or the DAE solver. Both happen in one round when a
+    linkage's closure is nonlinear while its other constraints are not. An algebraic
+    variable whose derivative the chain rule needs (a joint angle written as an unknown) is
+    promoted to a state, so the equation that fixed it becomes a constraint for the next
+    round. Further rounds (in `reduce`) handle the constraints the differentiated ones
+    impose in turn (index 3 of mechanical constraints).
     """
     constraints = _constraints(eqset, structure)
-    states = set(eqset.states)
-    chosen, values = _solve_sequentially(constraints, eqset)
-    if values is None:
-        chosen = _choose_states(constraints, eqset, states)
-        values = _solve_jointly([g for _, g in constraints], chosen)
+    dependent, rest = _solve_sequentially(constraints, eqset)
+    held = _choose_states(rest, eqset, dependent)  # kept algebraic, fixed by their constraint
+    values = _solve_jointly([g for _, g in rest], held) if rest else None
+    if values is not None:
+        solved = dict(zip(held, values))
+        dependent = {x: v.xreplace(solved) for x, v in dependent.items()} | solved
+        rest, held = [], []
+    chosen = [*dependent, *held]
     gone = set(chosen)
     kept = [x for x in eqset.states if x not in gone]
 
-    rates = [derivative_symbol(x) for x in chosen]
+    rates = {x: derivative_symbol(x) for x in chosen}
     inputs = list(eqset.inputs)
     dropped = set(structure.unmatched_equations)
-    dependent = dict(zip(chosen, values)) if values is not None else {}
     equations = [
         Equation(sympy.sympify(eq.lhs).xreplace(dependent),
                  sympy.sympify(eq.rhs).xreplace(dependent), eq.origin, eq.solve_for)
         for i, eq in enumerate(eqset.equations) if i not in dropped
     ]
-    algebraic = list(eqset.algebraic) + rates + ([] if dependent else chosen)
+    algebraic = list(eqset.algebraic) + list(rates.values()) + held
     widened = replace(eqset, states=kept, algebraic=algebraic)
     promoted: list[sympy.Symbol] = []
     roles = (set(kept), set(algebraic))
-    for k, x in enumerate(chosen):
+    for x, value in dependent.items():
         origin = eqset.origins.get(x, x.name)
-        if dependent:
-            rate = _rate(dependent[x], widened, inputs, str(x), promoted, roles)
-            equations.append(Equation(rates[k], rate, f"{origin} (constraint rate)", rates[k]))
-        else:
-            eq, g = constraints[k]
-            equations.append(Equation(g, 0, f"{eq.origin} (constraint)", x))
-            equations.append(Equation(_rate(g, widened, inputs, str(x), promoted, roles), 0,
-                                      f"{eq.origin} (differentiated constraint)", rates[k]))
+        rate = _rate(value, widened, inputs, str(x), promoted, roles)
+        equations.append(Equation(rates[x], rate, f"{origin} (constraint rate)", rates[x]))
+    for x, (eq, g) in zip(held, rest):
+        equations.append(Equation(g, 0, f"{eq.origin} (constraint)", x))
+        equations.append(Equation(_rate(g, widened, inputs, str(x), promoted, roles), 0,
+                                  f"{eq.origin} (differentiated constraint)", rates[x]))
     reduced = replace(
         widened,
         states=kept + promoted,
@@ -645,8 +662,8 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
         prefer_dependent=[x for x in eqset.prefer_dependent if x not in gone],
         prefer_states=[x for x in eqset.prefer_states if x not in gone],
     )
-    record = Differentiation(tuple(eq for eq, _ in constraints), tuple(chosen), tuple(rates),
-                             bool(dependent), tuple(promoted))
+    record = Differentiation(tuple(eq for eq, _ in constraints), tuple(chosen),
+                             tuple(rates.values()), tuple(held), tuple(promoted))
     return reduced, dependent, record
 
 
