@@ -389,13 +389,12 @@ def test_a_slider_crank_closes_its_loop_with_one_degree_of_freedom_and_moves_as_
 
 # --- the crane crab ---------------------------------------------------------------------------
 
-def crane():
+def crane(hook="-l0"):
     """Cart on a rail driven by drum 1 through its rope; the load on a rope paid out by drum
     2 on the cart, swinging from a hinge at the cart. No equation is written by hand.
 
     The rope is ``l0 + hoist_s`` long: the hook hangs ``l0`` below the end of the paid-out
-    length. (With ``l0 = 0`` the engine's choice of pivots, made at the all-zero state where
-    the rope has no length, leaves 0/0 in the swing acceleration at rest; see the report.)"""
+    length (``hook=0.0``: no hook, the rope is ``hoist_s`` long)."""
     m = Model("crane")
     w, g = m.add(gravity(), ground())
     rail, cart = m.add(Prismatic("rail", use_flange=True, rx="1", ry="0"),
@@ -404,7 +403,7 @@ def crane():
                              rot.Torque("tau1"))
     swing, rope, hook, load = m.add(Revolute("swing"),
                                     Prismatic("hoist", use_flange=True, rx="0", ry="-1"),
-                                    FixedTranslation("hook", rx="0", ry="-l0"),
+                                    FixedTranslation("hook", rx="0", ry=hook),
                                     Body("load", m="m_l", I="0"))
     rp2, drum2, tau2 = m.add(tr.RackAndPinion("rope2", r="r2"), rot.Inertia("drum2", J="J2"),
                              rot.Torque("tau2"))
@@ -458,6 +457,20 @@ def test_the_holding_torque_keeps_the_load_at_rest_exactly(crane_system):
     held = crane_system.f.xreplace(rest | {tau2: -r2 * m_l * g})
     assert sp.simplify(held) == sp.zeros(6, 1)
     assert sp.simplify(crane_system.f.xreplace(rest | {tau2: -r2 * m_l * g / 2})) != sp.zeros(6, 1)
+
+
+def test_without_a_hook_the_rope_length_is_a_state_that_starts_from_zero_safely():
+    """With the rope exactly hoist_s long, the all-zero state has a rope of no length; the
+    solved model is still defined at rest with a paid-out rope, and holds the load there."""
+    system = crane(hook=0.0).system()
+    r2, m_l, g, tau1, tau2 = sp.symbols("r2 m_l g tau1 tau2")
+    rest = ({s: 0 for s in STATES[1::2]} | {sp.Symbol("swing_phi"): 0, tau1: 0,
+                                              sp.Symbol("hoist_s"): 1.0})
+    values = {sp.Symbol(k): v for k, v in CRANE.items()}
+    held = system.f.xreplace(rest | {tau2: -r2 * m_l * g}).xreplace(values)
+    assert all(float(v) == 0 for v in held)
+    free = system.f.xreplace(rest | {tau2: 0}).xreplace(values)  # the load falls
+    assert float(free[5]) == pytest.approx(2.0 * 9.81 / (2.0 + 0.03 / 0.08**2), rel=1e-12)
 
 
 def test_crane_energy_is_conserved_with_the_cart_drive_off_and_a_constant_hoist_torque(
