@@ -28,6 +28,8 @@ from bondsim.components.planar import (
     WorldForce,
 )
 from bondsim.core.errors import ModelError
+from bondsim.lagrange import RigidBody2D
+from bondsim.lagrange import gravity as weight
 
 RNG = np.random.default_rng(11)
 
@@ -385,6 +387,43 @@ def test_a_slider_crank_closes_its_loop_with_one_degree_of_freedom_and_moves_as_
                               z0={"rod_j_phi": rod}, method=method, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(res["crank_j_phi"], reference["phi"], atol=1e-6)
         assert res.energy_balance().relative_residual < 1e-6
+
+
+def test_a_chain_of_six_rods_keeps_its_large_loop_for_newton_and_moves_as_lagrange():
+    """Six uniform rods on hinges: the loop of joint forces and accelerations is too large
+    to solve symbolically, so it stays algebraic (linear residuals, Newton in the generated
+    code); the motion equals the Lagrangian chain and the energy is conserved."""
+    n, mass, length = 6, 1.0, 0.5
+    inertia = mass * length**2 / 12
+    m = Model("rods")
+    m.add(World("world"))
+    previous = m.add(Fixed("ground")).frame
+    for i in range(1, n + 1):
+        joint, upper, body, lower = m.add(
+            Revolute(f"j{i}"), FixedTranslation(f"a{i}", rx=0.0, ry=-length / 2),
+            Body(f"b{i}", m=mass, I=inertia), FixedTranslation(f"c{i}", rx=0.0, ry=-length / 2))
+        chain(m, (previous, joint.frame_a), (joint.frame_b, upper.frame_a),
+              (upper.frame_b, body.frame_a), (body.frame_a, lower.frame_a))
+        previous = lower.frame_b
+    system = m.system()
+    assert len(system.states) == 2 * n and system.is_dae
+    qs = sp.symbols(f"q1:{n + 1}")
+    bodies, x, y = [], 0, 0
+    for q in qs:  # absolute angles: the joints measure their differences
+        cx, cy = x + length / 2 * sp.sin(q), y - length / 2 * sp.cos(q)
+        bodies.append(RigidBody2D(mass, inertia, x=cx, y=cy, angle=q))
+        x, y = x + length * sp.sin(q), y - length * sp.cos(q)
+    lagrange = bs.lagrangian(list(qs), T=bodies, V=[weight(*bodies)])
+    t = np.linspace(0, 1, 101)
+    ours = system.simulate(t, x0={"j1_phi": 0.4, "j3_phi": -0.3}, method="LSODA", rtol=1e-9,
+                           atol=1e-11)
+    absolute = [0.4, 0.4] + [0.1] * (n - 2)
+    reference = lagrange.simulate(t, x0=dict(zip(map(str, qs), absolute)), params={"g": 9.81},
+                                  rtol=1e-9, atol=1e-11)
+    joints = np.cumsum([ours[f"j{i}_phi"] for i in range(1, n + 1)], axis=0)
+    for i in range(n):
+        np.testing.assert_allclose(joints[i], reference[f"q{i + 1}"], atol=1e-6)
+    assert ours.energy_balance().relative_residual < 1e-6
 
 
 # --- the crane crab ---------------------------------------------------------------------------

@@ -252,6 +252,7 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
 
 
 _CRAMER_UP_TO = 6  # unknowns of a linear loop solved by the adjugate when coefficients vary
+_SYMBOLIC_UP_TO = 20_000  # additions in a loop's solution beyond which it stays algebraic
 
 
 def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], origins: str,
@@ -344,7 +345,9 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
     (depends on `varying`: states, inputs, time) is torn too, so that nothing is divided by a
     coefficient that vanishes at some configuration. Returns (solutions, algebraic variables,
     residuals): when the small system is nonlinear its unknowns are kept as algebraic
-    variables and everything else is expressed through them.
+    variables and everything else is expressed through them; when more than
+    ``_CRAMER_UP_TO`` equations must be torn, or the solution would hold more than
+    ``_SYMBOLIC_UP_TO`` additions, every unknown of the loop is kept algebraic.
     """
     import networkx as nx
 
@@ -362,6 +365,12 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
     tears = sorted(set(tears) | {
         i for i, (lhs, rhs) in enumerate(sides)
         if _slope(lhs - rhs, unknowns[i]).free_symbols & moving})
+    if len(tears) > _CRAMER_UP_TO:
+        # A large loop (the joint forces and accelerations of a long chain of links): its
+        # symbolic solution grows combinatorially with the links. Its unknowns stay
+        # algebraic, each equation its own residual, for Newton (one step: it is linear in
+        # them) in the generated code.
+        return {}, list(unknowns), [lhs - rhs for lhs, rhs in sides]
     torn = [unknowns[i] for i in tears]
     dependencies.remove_nodes_from(tears)
     local: dict = {}
@@ -378,7 +387,10 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
     if values is None:
         return local, torn, residuals
     solved = dict(zip(torn, values))
-    return {v: _tidy(e.xreplace(solved)) for v, e in local.items()} | solved, [], []
+    solution = {v: _tidy(e.xreplace(solved)) for v, e in local.items()} | solved
+    if _additions_exceed(sympy.Add(*solution.values()), _SYMBOLIC_UP_TO):
+        return {}, list(unknowns), [lhs - rhs for lhs, rhs in sides]  # as for large loops
+    return solution, [], []
 
 
 def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None):

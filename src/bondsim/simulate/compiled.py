@@ -272,10 +272,19 @@ class CompiledSystem:
         rows, cols = self.newton_pattern
         for _ in range(max_iterations):
             r = self.residuals(t, y, u, p)
-            jac = np.zeros((m, m))
-            jac[rows, cols] = self._residuals_jac(t, *self._args(y, u, p))
+            values = self._residuals_jac(t, *self._args(y, u, p))
             try:
-                step = np.linalg.solve(jac, r)
+                if m >= _SPARSE_FROM:
+                    from scipy.sparse import csc_matrix
+                    from scipy.sparse.linalg import spsolve
+
+                    step = spsolve(csc_matrix((values, (rows, cols)), shape=(m, m)), r)
+                    if not np.all(np.isfinite(step)):
+                        raise np.linalg.LinAlgError
+                else:
+                    jac = np.zeros((m, m))
+                    jac[rows, cols] = values
+                    step = np.linalg.solve(jac, r)
             except np.linalg.LinAlgError:
                 raise SimulationError(
                     f"Newton on the algebraic variables {', '.join(map(str, self.algebraic))} "
