@@ -389,6 +389,44 @@ def test_a_slider_crank_closes_its_loop_with_one_degree_of_freedom_and_moves_as_
         assert res.energy_balance().relative_residual < 1e-6
 
 
+def test_a_four_bar_linkage_closes_two_nonlinear_constraints_and_conserves_energy():
+    """Crank 0.1 on the ground hinge, coupler 0.35, rocker 0.3 on a hinge 0.4 away: the
+    closure fixes the coupler and rocker angles (kept algebraic); the crank turns over under
+    gravity with its energy conserved and the loop closed, on LSODA (Newton) and on IDA."""
+    m = Model("four_bar")
+    w, ground, pivot = m.add(World("world"), Fixed("ground"), Fixed("pivot", x=0.4))
+    j1, crank, b1 = m.add(Revolute("j1"), FixedTranslation("crank", rx=0.1, ry=0.0),
+                          Body("b1", m=1.0, I=0.001))
+    j2, coupler, b2 = m.add(Revolute("j2"), FixedTranslation("coupler", rx=0.35, ry=0.0),
+                            Body("b2", m=0.5, I=0.002))
+    j4, rocker, b3, j3 = m.add(Revolute("j4"), FixedTranslation("rocker", rx=0.3, ry=0.0),
+                               Body("b3", m=0.8, I=0.003), Revolute("j3"))
+    chain(m, (ground.frame, j1.frame_a), (j1.frame_b, crank.frame_a),
+          (crank.frame_b, b1.frame_a), (crank.frame_b, j2.frame_a),
+          (j2.frame_b, coupler.frame_a), (coupler.frame_b, b2.frame_a),
+          (pivot.frame, j4.frame_a), (j4.frame_b, rocker.frame_a),
+          (rocker.frame_b, b3.frame_a), (coupler.frame_b, j3.frame_a),
+          (j3.frame_b, rocker.frame_b))
+    system = m.system()
+    assert system.states == list(sp.symbols("j1_phi j1_w"))
+    assert {z.name for z in system.algebraic} == {"j2_phi", "j4_phi"}
+    start = 1.0  # the coupler's far end where the circles about B and D meet, above
+    B, D = np.array([0.1 * np.cos(start), 0.1 * np.sin(start)]), np.array([0.4, 0.0])
+    d = np.linalg.norm(D - B)
+    along = (0.35**2 - 0.3**2 + d**2) / (2 * d)
+    e = (D - B) / d
+    C = B + along * e + np.sqrt(0.35**2 - along**2) * np.array([-e[1], e[0]])
+    z0 = {"j2_phi": np.arctan2(*(C - B)[::-1]) - start, "j4_phi": np.arctan2(*(C - D)[::-1])}
+    for method in ("LSODA", "IDA"):
+        res = system.simulate(np.linspace(0, 2, 401), x0={"j1_phi": start, "j1_w": 3.0},
+                              z0=z0, method=method, rtol=1e-9, atol=1e-11)
+        p1, p2, p4 = res["j1_phi"], res["j2_phi"], res["j4_phi"]
+        gap = np.hypot(0.1 * np.cos(p1) + 0.35 * np.cos(p1 + p2) - 0.4 - 0.3 * np.cos(p4),
+                       0.1 * np.sin(p1) + 0.35 * np.sin(p1 + p2) - 0.3 * np.sin(p4))
+        assert np.max(gap) < 1e-7 and np.ptp(p1) > 2 * np.pi * 0.9  # closed; turns over
+        assert res.energy_balance().relative_residual < 1e-6
+
+
 def test_a_chain_of_six_rods_keeps_its_large_loop_for_newton_and_moves_as_lagrange():
     """Six uniform rods on hinges: the loop of joint forces and accelerations is too large
     to solve symbolically, so it stays algebraic (linear residuals, Newton in the generated
