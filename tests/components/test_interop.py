@@ -220,26 +220,35 @@ def test_motor_eigenvalues_and_step_response():
 
 # --- a bond graph inside a component model --------------------------------------------------
 
-def test_bond_graph_motor_drives_component_rotor():
-    """The motor's circuit and gyrator as a bond graph whose shaft is a rotational port."""
-    bg = bs.BondGraph.from_text("""
+MOTOR_CIRCUIT = """
         Se:u -> 1:i
         1:i -> R:Ra
         1:i -> I:La
         1:i -> GY:K
         GY:K -> 1:w
         1:w -> Se:shaft
-    """)
-    model = Model("mixed")
+"""
+
+
+def _mixed_motor(text, outputs=None):
+    """The motor's circuit and gyrator as a bond graph (`text`) with the shaft as a
+    rotational port, fed by a component source and driving the component rotor."""
+    model = Model("mixed", outputs=outputs)
     u, gnd = model.add(el.VoltageSource("u"), el.Ground("gnd"))
     motor = model.add(BondGraphComponent(
-        "motor", bg, ports={"u": (ELECTRICAL, "p", "n"), "shaft": (ROTATIONAL, "flange")},
+        "motor", bs.BondGraph.from_text(text),
+        ports={"u": (ELECTRICAL, "p", "n"), "shaft": (ROTATIONAL, "flange")},
         Ra=RA, La=LA, K=KM))
     model.connect(u.p, motor.p)
     model.connect(u.n, motor.n)
     model.connect(u.n, gnd.p)
     _motor_mechanics(model, motor.flange)
-    mixed = model.system()
+    return model
+
+
+def test_bond_graph_motor_drives_component_rotor():
+    """The motor's circuit and gyrator as a bond graph whose shaft is a rotational port."""
+    mixed = _mixed_motor(MOTOR_CIRCUIT).system()
     # the port angle is constrained to the rotor's and eliminated by the engine
     assert [x.name for x in mixed.states] == ["motor_p_La", "rotor_phi", "rotor_w"]
     assert "motor_q_shaft" in {x.name for x in mixed.dependent}
@@ -396,25 +405,8 @@ def test_mixed_model_energy_audit_closes_and_sensors_are_variables():
     """Energy terms of the bond graph (La, Ra) and of the library parts (source, rotor,
     bearing) add up: the audit of the mixed model closes; the graph's sensor and declared
     output become variables usable in the model's outputs."""
-    bg = bs.BondGraph.from_text("""
-        Se:u -> 1:i
-        1:i -> R:Ra
-        1:i -> I:La
-        1:i -> GY:K
-        GY:K -> 1:w
-        1:w -> Se:shaft
-        1:i -> Df:current
-        output torque = e(shaft)
-    """)
-    model = Model("mixed", outputs={"i": "motor_current", "T": "motor_torque"})
-    u, gnd = model.add(el.VoltageSource("u"), el.Ground("gnd"))
-    motor = model.add(BondGraphComponent(
-        "motor", bg, ports={"u": (ELECTRICAL, "p", "n"), "shaft": (ROTATIONAL, "flange")},
-        Ra=RA, La=LA, K=KM))
-    model.connect(u.p, motor.p)
-    model.connect(u.n, motor.n)
-    model.connect(u.n, gnd.p)
-    _motor_mechanics(model, motor.flange)
+    model = _mixed_motor(MOTOR_CIRCUIT + "1:i -> Df:current\noutput torque = e(shaft)\n",
+                         outputs={"i": "motor_current", "T": "motor_torque"})
     system = model.system()
     res = system.simulate(np.linspace(0, 1, 2001), inputs={"u": 1.0}, rtol=1e-10, atol=1e-12)
     assert res.energy_balance().relative_residual < 1e-6

@@ -360,6 +360,8 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
         for v in (lhs.free_symbols | rhs.free_symbols) & index.keys():
             if index[v] != i:
                 dependencies.add_edge(index[v], i)
+    # every unknown of the loop kept algebraic, each equation its own residual
+    unsolved = {}, list(unknowns), [lhs - rhs for lhs, rhs in sides]
     tears = _tear(dependencies)
     moving = varying | set(unknowns)
     tears = sorted(set(tears) | {
@@ -370,7 +372,7 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
         # symbolic solution grows combinatorially with the links. Its unknowns stay
         # algebraic, each equation its own residual, for Newton (one step: it is linear in
         # them) in the generated code.
-        return {}, list(unknowns), [lhs - rhs for lhs, rhs in sides]
+        return unsolved
     torn = [unknowns[i] for i in tears]
     dependencies.remove_nodes_from(tears)
     local: dict = {}
@@ -379,8 +381,7 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
         lhs, rhs = (side.xreplace(local) for side in sides[i])
         value = _solve_single(lhs, rhs, unknowns[i], eqs[i].origin)
         if value is None:
-            residuals = [lhs - rhs for lhs, rhs in sides]
-            return {}, list(unknowns), residuals
+            return unsolved
         local[unknowns[i]] = value
     residuals = [(sides[i][0] - sides[i][1]).xreplace(local) for i in tears]
     values = _solve_linear(residuals, torn, origins, varying)
@@ -389,7 +390,7 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
     solved = dict(zip(torn, values))
     solution = {v: _tidy(e.xreplace(solved)) for v, e in local.items()} | solved
     if _additions_exceed(sympy.Add(*solution.values()), _SYMBOLIC_UP_TO):
-        return {}, list(unknowns), [lhs - rhs for lhs, rhs in sides]  # as for large loops
+        return unsolved  # as for large loops
     return solution, [], []
 
 
