@@ -129,7 +129,16 @@ def _augment(start: int, rows, var_of_eq: dict, eq_of_var: dict) -> bool:
 def _match(eqset: EquationSet, rows) -> tuple[dict, dict]:
     var_of_eq: dict = {}
     eq_of_var: dict = {}
+    # A derivative defined by known values alone (der(x) = v, v a state) is matched there
+    # first: when a held state's derivative is also fixed by its differentiated constraint,
+    # that constraint is the one left over, in the states' own terms (no chain of links).
+    rates = {derivative_symbol(z) for z in [*eqset.states, *eqset.algebraic]}
+    for i, row in enumerate(rows):
+        if len(row) == 1 and row[0] in rates and row[0] not in eq_of_var:
+            var_of_eq[i], eq_of_var[row[0]] = row[0], i
     for i, eq in enumerate(eqset.equations):
+        if i in var_of_eq:
+            continue
         v = eq.solve_for
         if v is not None and v not in eq_of_var and v in rows[i]:
             var_of_eq[i], eq_of_var[v] = v, i
@@ -251,6 +260,7 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
     return None
 
 
+_EXPLICIT_UP_TO = 24  # additions in a dependent state's value beyond which states are held
 _CRAMER_UP_TO = 6  # unknowns of a linear loop solved by the adjugate when coefficients vary
 _SYMBOLIC_UP_TO = 20_000  # additions in a loop's solution beyond which it stays algebraic
 
@@ -421,7 +431,9 @@ def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None):
 
 
 def _constraints(eqset: EquationSet, structure: Structure):
-    """The over-determined part: its leftover equations as constraints among states."""
+    """The over-determined part: its leftover equations as constraints among states
+    (``(equation, residual)`` pairs, the residual not expanded), and the indices of the
+    equations they were solved through (the leftover ones included)."""
     rows = _incidence(eqset)
     eq_of_var = {v: i for i, v in structure.matching.items()}
     reached = set(structure.unmatched_equations)
@@ -438,8 +450,8 @@ def _constraints(eqset: EquationSet, structure: Structure):
     constraints = []
     for i in structure.unmatched_equations:
         eq = eqset.equations[i]
-        constraints.append((eq, sympy.expand(eq.residual.xreplace(solution))))
-    return constraints
+        constraints.append((eq, eq.residual.xreplace(solution)))
+    return constraints, reached
 
 
 def _substitute_energy(energy: dict, values: dict) -> dict:
@@ -547,13 +559,15 @@ def _contradiction(eq: Equation, g: sympy.Expr) -> ModelError:
     )
 
 
-def _solve_sequentially(constraints, eqset: EquationSet):
+def _solve_sequentially(constraints, eqset: EquationSet, bounded: bool = True):
     """Solve the constraints one after the other, each for a state it is linear in, with the
     earlier solutions substituted (so chains such as s1 = s2, s2 = s0 find a state for
     each); constraints that become identities are redundant and dropped.
 
     Returns (solved, rest): state -> value, and the (equation, constraint) pairs linear in
-    no free state (the loop closure of a linkage), with every solution substituted.
+    no free state (the loop closure of a linkage), with every solution substituted; or None
+    when `bounded` and a value would hold more than ``_EXPLICIT_UP_TO`` additions (the
+    coordinates of a long chain of links, each a sum over the joints above it).
     """
     solved: dict = {}
     users: dict = {}  # symbol -> the solved states whose value holds it (may be stale)
@@ -574,6 +588,8 @@ def _solve_sequentially(constraints, eqset: EquationSet):
                 slope = _slope(g, x)
                 if slope != 0 and x not in slope.free_symbols:
                     value = -g.xreplace({x: 0}) / slope
+                    if bounded and _additions_exceed(value, _EXPLICIT_UP_TO):
+                        return None
                     for k in users.pop(x, ()):  # only the values that hold x change
                         solved[k] = solved[k].xreplace({x: value})
                         for s in value.free_symbols:
@@ -592,15 +608,42 @@ def _solve_sequentially(constraints, eqset: EquationSet):
 
 
 def _choose_states(constraints, eqset: EquationSet, taken) -> list[sympy.Symbol]:
-    chosen: list[sympy.Symbol] = []
+    """A distinct state for every constraint, each the first of its candidates that a
+    complete matching allows (a greedy choice can leave a later constraint without one)."""
+    states, ranks = set(eqset.states), _ranks(eqset)
+    _, avoid = ranks
+    rows = []
     for eq, g in constraints:
-        if not g.free_symbols & set(eqset.states):
+        if not g.free_symbols & states:
             raise _contradiction(eq, g)
-        candidates = _candidates(g, eqset, [*taken, *chosen])
-        if not candidates:
+        rows.append(_candidates(g, eqset, taken, ranks))
+        if not rows[-1]:
             raise _no_state_left(g, eqset)
-        chosen.append(candidates[0])
-    return chosen
+
+    def explicit(g, x):
+        slope = _slope(g, x)
+        return slope != 0 and not slope.free_symbols & states
+
+    # in tiers, so that a later constraint cannot push an earlier one onto a worse state:
+    # states to avoid that the constraint gives explicitly, then any such state, then any
+    # (a tier built only when the one before leaves a constraint without a state: the
+    # slopes of a long chain's constraints are costly)
+    tiers = [lambda row, g: [x for x in row if x in avoid and explicit(g, x)],
+             lambda row, g: [x for x in row if explicit(g, x)],
+             lambda row, g: row]
+    var_of_eq: dict = {}
+    eq_of_var: dict = {}
+    for tier in tiers:
+        if len(var_of_eq) == len(rows):
+            break
+        restricted = [tier(row, g) for row, (_, g) in zip(rows, constraints)]
+        for i in range(len(rows)):
+            if i not in var_of_eq:
+                _augment(i, restricted, var_of_eq, eq_of_var)
+    for i in range(len(rows)):
+        if i not in var_of_eq:
+            raise _no_state_left(constraints[i][1], eqset)
+    return [var_of_eq[i] for i in range(len(rows))]
 
 
 def _solve_jointly(exprs: list, chosen: list):
@@ -632,8 +675,14 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     round. Further rounds (in `reduce`) handle the constraints the differentiated ones
     impose in turn (index 3 of mechanical constraints).
     """
-    constraints = _constraints(eqset, structure)
-    dependent, rest = _solve_sequentially(constraints, eqset)
+    constraints, reached = _constraints(eqset, structure)
+    if any(_additions_exceed(g, _EXPLICIT_UP_TO) for _, g in constraints) or (
+            (explicit := _solve_sequentially(constraints, eqset)) is None):
+        differentiated = _differentiate(eqset, structure, constraints, reached)
+        if differentiated is not None:
+            return differentiated
+        explicit = _solve_sequentially(constraints, eqset, bounded=False)
+    dependent, rest = explicit
     held = _choose_states(rest, eqset, dependent)  # kept algebraic, fixed by their constraint
     values = _solve_jointly([g for _, g in rest], held) if rest else None
     if values is not None:
@@ -678,6 +727,70 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     record = Differentiation(tuple(eq for eq, _ in constraints), tuple(chosen),
                              tuple(rates.values()), tuple(held), tuple(promoted))
     return reduced, dependent, record
+
+
+def _differentiate(eqset: EquationSet, structure: Structure, constraints, reached):
+    """Index reduction by differentiating equations (Pantelides), for constraints whose
+    explicit solution would grow with the model (the coordinates of a chain of links).
+
+    Every constraint gets a state, which becomes an algebraic variable (its derivative one
+    too). Each equation the constraints were solved through is differentiated as it stands,
+    with a new algebraic unknown for the derivative of each algebraic variable in it (the
+    dummy derivatives), so every equation keeps its own size. The differentiated leftover
+    equations are what the next round finds over-determined (the velocity level).
+    """
+    rows = _incidence(eqset)
+    matched = structure.matching
+    # an equation that fixes its unknown from the states alone (der(phi) = w) is substituted
+    # into the others rather than differentiated
+    simple: dict = {}
+    for i in sorted(reached):
+        v = matched.get(i)
+        if v is not None and rows[i] == [v]:
+            eq = eqset.equations[i]
+            value = _solve_single(sympy.sympify(eq.lhs), sympy.sympify(eq.rhs), v, eq.origin)
+            if value is not None:
+                simple[v] = value
+    # an unknown whose derivative is an unknown already was differentiated in an earlier
+    # round: its equation is not differentiated again
+    algebraic = set(eqset.algebraic)
+    done = {z for z in algebraic if derivative_symbol(z) in algebraic}
+    differentiated = [i for i in sorted(reached)
+                      if i not in matched or (matched[i] not in simple and matched[i] not in done)]
+    residuals = {i: sympy.sympify(eqset.equations[i].residual).xreplace(simple)
+                 for i in differentiated}
+    unknowns = set().union(*(r.free_symbols for r in residuals.values())) & set(
+        eqset.unknowns)
+    if unknowns - algebraic:
+        return None  # a state's derivative in an equation to differentiate: solve explicitly
+    held = _choose_states(constraints, eqset, {})
+    gone = set(held)
+    kept = [x for x in eqset.states if x not in gone]
+    involved = sorted(unknowns - done, key=lambda z: z.name)
+    dummies = [derivative_symbol(z) for z in involved]
+    algebraic = [*eqset.algebraic, *(derivative_symbol(x) for x in held), *held, *dummies]
+    widened = replace(eqset, states=kept, algebraic=algebraic)
+    inputs, promoted = list(eqset.inputs), []
+    roles = (set(kept), set(algebraic))
+    equations = list(eqset.equations)
+    for i in differentiated:
+        eq, v = eqset.equations[i], matched.get(i)
+        rate = _rate(residuals[i], widened, inputs, eq.origin, promoted, roles)
+        hint = derivative_symbol(v) if v in involved else None
+        equations.append(Equation(rate, 0, f"{eq.origin} (differentiated)", hint))
+    reduced = replace(
+        widened,
+        algebraic=[z for z in algebraic if z not in promoted],
+        states=kept + promoted,
+        equations=equations,
+        inputs=inputs,
+        prefer_dependent=[x for x in eqset.prefer_dependent if x not in gone],
+        prefer_states=[x for x in eqset.prefer_states if x not in gone],
+    )
+    record = Differentiation(tuple(eq for eq, _ in constraints), tuple(held),
+                             tuple(derivative_symbol(x) for x in held) + tuple(dummies),
+                             tuple(held), tuple(promoted))
+    return reduced, {}, record
 
 
 def _underdetermined(eqset: EquationSet, structure: Structure) -> str:
