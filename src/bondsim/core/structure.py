@@ -260,7 +260,7 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
     return None
 
 
-_EXPLICIT_UP_TO = 24  # additions in a dependent state's value beyond which states are held
+_EXPLICIT_UP_TO = 12  # additions in a dependent state's value beyond which states are held
 _CRAMER_UP_TO = 6  # unknowns of a linear loop solved by the adjugate when coefficients vary
 _SYMBOLIC_UP_TO = 20_000  # additions in a loop's solution beyond which it stays algebraic
 
@@ -840,7 +840,8 @@ def reduce_structure(eqset: EquationSet, structure: Structure | None = None,
     -------
     (EquationSet, Structure, dict)
         The final equation set, its (perfect) matching and causal order, and the dependent
-        states with their expressions.
+        states with their expressions (a state kept algebraic maps to itself; `assemble`
+        puts in its solution).
 
     Raises
     ------
@@ -858,6 +859,7 @@ def reduce_structure(eqset: EquationSet, structure: Structure | None = None,
             rounds.append(record)
         structure = None
         dependent = {x: h.xreplace(new) for x, h in dependent.items()} | new
+        dependent |= {x: x for x in record.kept}  # resolved by `assemble`
     else:  # pragma: no cover
         raise ModelError("constraint elimination did not converge")
     if structure.unmatched_unknowns:
@@ -909,6 +911,10 @@ def assemble(eqset: EquationSet, structure: Structure, dependent: dict,
     in causal order, loops linear in their unknowns solved symbolically, the rest kept as
     algebraic variables with residuals."""
     solution, algebraic, residuals = _solve_blocks(eqset, structure)
+    # states kept algebraic by index reduction that the blocks solved explicitly are
+    # dependent states; the others stay algebraic variables
+    dependent = {x: value for x, value in ((x, sympy.sympify(h).xreplace(solution))
+                                           for x, h in dependent.items()) if value != x}
     f = [solution.get(derivative_symbol(x), derivative_symbol(x)) for x in eqset.states]
     g = [sympy.sympify(expr).xreplace(solution) for expr in eqset.outputs.values()]
     energy = _energy(eqset, solution, f)
@@ -933,6 +939,7 @@ def assemble(eqset: EquationSet, structure: Structure, dependent: dict,
             [sympy.sympify(e).xreplace(renamed) for e in exprs]
             for exprs in (f, g, residuals, algebraic)
         )
+        dependent = {x: h.xreplace(renamed) for x, h in dependent.items()}
         energy = _substitute_energy(energy, renamed)
     return System(
         states=eqset.states, f=f, inputs=eqset.inputs, outputs=list(eqset.outputs), g=g,
