@@ -63,7 +63,8 @@ class Sorting:
             lines.append(f"  algebraic loop {k}: {', '.join(loop)}")
         texts = iter(self.constrained)
         for k, step in enumerate(self.reductions, start=1):
-            lines.append(f"  index reduction, round {k}:")
+            how = " (the equations differentiated as they stand)" if step.as_equations else ""
+            lines.append(f"  index reduction, round {k}{how}:")
             lines += [f"    constraint among states, differentiated: {next(texts)}"
                       for _ in step.constraints]
             lines.append(f"    states it determines: {_names(step.states)}")
@@ -100,7 +101,7 @@ def sort_equations(eqset: EquationSet, name: str | None = None,
         assignments += [(text(reduced.equations[i]), structure.matching[i].name, label)
                         for i in block.equations]
     constrained = tuple(text(eq) for step in rounds for eq in step.constraints)
-    system = assemble(reduced, structure, dependent, name=name)
+    system = assemble(reduced, structure, dependent, name=name, rounds=rounds)
     return Sorting(tuple(assignments), tuple(loops), constrained, tuple(rounds),
                    len(system.states), system)
 

@@ -9,6 +9,7 @@ with ``xreplace``; ``sympy.solve`` is used only on single equations nonlinear in
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import sympy
@@ -80,6 +81,11 @@ class Differentiation:
     promoted : tuple of sympy.Symbol
         Algebraic variables whose derivative the differentiated constraints need; they became
         states, and the equations that fixed them constraints of the next round.
+    as_equations : bool
+        Whether the equations were differentiated as they stand (Pantelides), because the
+        constraints solved for their states would grow with the model (a long chain of
+        links); the dummy derivatives then include those of the algebraic variables in
+        them, and every state determined is kept algebraic.
     """
 
     constraints: tuple[Equation, ...]
@@ -87,6 +93,7 @@ class Differentiation:
     dummy_derivatives: tuple[sympy.Symbol, ...]
     kept: tuple[sympy.Symbol, ...]
     promoted: tuple[sympy.Symbol, ...]
+    as_equations: bool = False
 
 
 def _incidence(eqset: EquationSet) -> list[list[sympy.Symbol]]:
@@ -261,6 +268,7 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
 
 
 _EXPLICIT_UP_TO = 12  # additions in a dependent state's value beyond which states are held
+_SUBSTITUTED_UP_TO = 40  # additions in a value substituted into other equations
 _CRAMER_UP_TO = 6  # unknowns of a linear loop solved by the adjugate when coefficients vary
 _SYMBOLIC_UP_TO = 20_000  # additions in a loop's solution beyond which it stays algebraic
 
@@ -404,12 +412,23 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
     return solution, [], []
 
 
-def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None):
-    """Substitute in causal order; return (solutions, algebraic variables, residuals)."""
+def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None,
+                  limit: int | None = None):
+    """Substitute in causal order; return (solutions, algebraic variables, residuals).
+
+    With a `limit`, a variable whose value holds more additions than that, and which other
+    equations use, is kept as an algebraic variable with ``v - value`` as its residual:
+    substituted, the frames of a long chain of links would each hold the whole chain.
+    """
     varying = {*eqset.states, *eqset.inputs, eqset.time}
     solution: dict = {}
     algebraic: list = []
     residuals: list = []
+    uses: dict = {}
+    if limit is not None:
+        for row in _incidence(eqset):
+            for v in row:
+                uses[v] = uses.get(v, 0) + 1
     for block in structure.blocks if blocks is None else blocks:
         eqs = [eqset.equations[i] for i in block.equations]
         if not block.is_loop:
@@ -419,6 +438,9 @@ def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None):
             if value is None:
                 algebraic.append(v)
                 residuals.append(lhs - rhs.xreplace(solution))
+            elif uses.get(v, 0) > 1 and _additions_exceed(value, limit):
+                algebraic.append(v)
+                residuals.append(v - value)
             else:
                 solution[v] = value
             continue
@@ -789,7 +811,7 @@ def _differentiate(eqset: EquationSet, structure: Structure, constraints, reache
     )
     record = Differentiation(tuple(eq for eq, _ in constraints), tuple(held),
                              tuple(derivative_symbol(x) for x in held) + tuple(dummies),
-                             tuple(held), tuple(promoted))
+                             tuple(held), tuple(promoted), as_equations=True)
     return reduced, {}, record
 
 
@@ -902,15 +924,19 @@ def reduce(eqset: EquationSet, name: str | None = None,
     >>> sys.f
     Matrix([[F - x]])
     """
-    return assemble(*reduce_structure(eqset, structure), name=name)
+    rounds: list[Differentiation] = []
+    return assemble(*reduce_structure(eqset, structure, rounds), name=name, rounds=rounds)
 
 
 def assemble(eqset: EquationSet, structure: Structure, dependent: dict,
-             name: str | None = None) -> System:
+             name: str | None = None, rounds: Sequence[Differentiation] = ()) -> System:
     """The `System` of an equation set already reduced by `reduce_structure`: blocks solved
     in causal order, loops linear in their unknowns solved symbolically, the rest kept as
-    algebraic variables with residuals."""
-    solution, algebraic, residuals = _solve_blocks(eqset, structure)
+    algebraic variables with residuals. When index reduction differentiated equations as
+    they stand (`rounds`), values larger than ``_SUBSTITUTED_UP_TO`` additions that other
+    equations use stay algebraic too, so that no expression holds a whole chain of links."""
+    limit = _SUBSTITUTED_UP_TO if any(r.as_equations for r in rounds) else None
+    solution, algebraic, residuals = _solve_blocks(eqset, structure, limit=limit)
     # states kept algebraic by index reduction that the blocks solved explicitly are
     # dependent states; the others stay algebraic variables
     dependent = {x: value for x, value in ((x, sympy.sympify(h).xreplace(solution))
