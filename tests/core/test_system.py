@@ -74,3 +74,29 @@ def test_undefined_jacobian_is_an_error():
     sys = System([x], [sp.sqrt(x)])
     with pytest.raises(ModelError, match="undefined at the operating point"):
         sys.linearize()
+
+
+def dae_pendulum():
+    """A point on a rod of length l in Cartesian coordinates, the rod force an algebraic
+    variable (index 1 form: the acceleration constraint as residual)."""
+    y, vy, lam, g, l = sp.symbols("y vy lam g l")
+    ax, ay = -lam * x / m, -lam * y / m - g
+    residual = x * ax + y * ay + v**2 + vy**2  # d2/dt2 (x^2 + y^2) / 2 = 0
+    return System([x, y, v, vy], [v, vy, ax, ay], inputs=[], algebraic=[lam],
+                  residuals=[residual], params={"m": 2, "g": 9.81, "l": 1})
+
+
+def test_numeric_linearization_of_a_dae_equals_the_symbolic_one_with_numbers():
+    point = {"x": 0.6, "y": -0.8, "v": 0.3, "vy": 0.225}
+    numbers = {"m": 2.0, "g": 9.81}
+    numeric = dae_pendulum().linearize(x0=point, params=numbers)
+    assert not numeric.A.free_symbols
+    symbolic = dae_pendulum().linearize(x0=point).A.xreplace(
+        {sp.Symbol(k): value for k, value in numbers.items()})
+    np.testing.assert_allclose(np.asarray(numeric.A, dtype=float),
+                               np.asarray(symbolic, dtype=float), rtol=1e-12)
+
+
+def test_linearize_rejects_an_unknown_parameter():
+    with pytest.raises(ModelError, match="unknown parameter 'q'"):
+        dae_pendulum().linearize(params={"q": 1})

@@ -104,6 +104,14 @@ def _matrix(rows: int, cols: int, entries: dict) -> sympy.MatrixBase:
     return sympy.Matrix(sparse) if rows * cols <= _DENSE_LIMIT else sparse
 
 
+def _numeric_at(system: System, point: dict) -> bool:
+    """Whether the point makes a DAE numeric: every symbol of its equations other than the
+    algebraic variables has a number."""
+    known = set(point) | set(system.algebraic)
+    free = set().union(*(M.free_symbols for M in (system.f, system.g, system.residuals)))
+    return free <= known and all(sympy.sympify(v).is_number for v in point.values())
+
+
 class System:
     """A symbolic state-space model: ``dx/dt = f(x, u, p, t)``, ``y = g(x, u, p, t)``.
 
@@ -264,6 +272,7 @@ class System:
         x0: Mapping[Any, Any] | Sequence[Any] | None = None,
         u0: Mapping[Any, Any] | Sequence[Any] | None = None,
         z0: Mapping[Any, Any] | Sequence[Any] | None = None,
+        params: Mapping[Any, Any] | None = None,
     ) -> LinearSystem:
         """Linear model at an operating point (it need not be an equilibrium).
 
@@ -274,6 +283,10 @@ class System:
             may be numbers or symbolic expressions.
         z0 : mapping or sequence, optional
             Values of the algebraic variables of a DAE; solved from the residuals if omitted.
+        params : mapping, optional
+            Parameter values put in at the point (names or symbols). When they make the point
+            numeric, a DAE's algebraic variables are eliminated numerically: a chain of
+            links with hundreds of them linearizes in a fraction of a second.
 
         Returns
         -------
@@ -294,10 +307,16 @@ class System:
         Matrix([
         [       0, 1],
         [-3*k/m, 0]])
+        >>> sys.linearize(x0={"x": 1}, params={"k": 2, "m": 1}).A
+        Matrix([
+        [ 0, 1],
+        [-6, 0]])
         """
         point = {x: 0 for x in self.states} | {u: 0 for u in self.inputs}
         point |= resolve_values(x0, self.states, "state")
         point |= resolve_values(u0, self.inputs, "input")
+        point |= {p: as_expression(v) for p, v in resolve_values(params, list(self.params),
+                                                                 "parameter").items()}
         A = _jacobian(self.f, self.states)
         B = _jacobian(self.f, self.inputs)
         C = _jacobian(self.g, self.states)
@@ -369,6 +388,9 @@ class System:
     def _eliminate_algebraic(self, A, B, C, D, point, z0):
         z = self.algebraic
         given = resolve_values(z0, z, "algebraic variable")
+        Rz = _jacobian(self.residuals, z)
+        if _numeric_at(self, point):
+            return self._eliminate_numerically(A, B, C, D, Rz, point, given)
         if len(given) < len(z):
             residuals = [r.xreplace(point | given) for r in self.residuals]
             missing = [s for s in z if s not in given]
@@ -384,7 +406,7 @@ class System:
             given |= solutions[0]
         point = point | given
         Fz, Gz = _jacobian(self.f, z), _jacobian(self.g, z)
-        Rx, Ru, Rz = (_jacobian(self.residuals, v) for v in (self.states, self.inputs, z))
+        Rx, Ru = (_jacobian(self.residuals, v) for v in (self.states, self.inputs))
         Rz = sympy.Matrix(Rz).xreplace(point)
         n = len(self.states)
         # an inverse by elimination: far cheaper than a determinant check, and LU solves
@@ -404,6 +426,55 @@ class System:
         C = sympy.Matrix(C) - Gz * Xx
         D = sympy.Matrix(D) - Gz * Xu
         return A, B, C, D, point
+
+    def _eliminate_numerically(self, A, B, C, D, Rz, point, given):
+        """`_eliminate_algebraic` at a numeric point: the algebraic variables by Newton on
+        the residuals, then z = -Rz^-1 (Rx x + Ru u) by a numeric (sparse) solve."""
+        from scipy.sparse import csc_matrix
+        from scipy.sparse.linalg import spsolve
+
+        z = self.algebraic
+        values = np.array([float(given.get(s, 0.0)) for s in z])
+
+        def numbers(M, at):
+            rows, cols, data = [], [], []
+            for (i, j), v in M.todok().items():
+                rows.append(i)
+                cols.append(j)
+                data.append(float(v.xreplace(at)))
+            return csc_matrix((data, (rows, cols)), shape=M.shape)
+
+        def solve(M, rhs):
+            out = spsolve(M, rhs)
+            return out.reshape(rhs.shape) if np.ndim(rhs) > 1 else out
+
+        for _ in range(50):
+            at = point | dict(zip(z, values))
+            r = np.array([float(e.xreplace(at)) for e in self.residuals])
+            if not np.all(np.isfinite(r)):
+                raise ModelError("the residuals are undefined at the operating point")
+            if np.max(np.abs(r), initial=0.0) <= 1e-12 * (1 + np.max(np.abs(values))):
+                break
+            step = solve(numbers(Rz, at), r)
+            if not np.all(np.isfinite(step)):
+                raise ModelError("the residuals are singular in the algebraic variables at "
+                                 "the operating point (index > 1)")
+            values = values - step
+        else:
+            raise ModelError("cannot solve the residuals for the algebraic variables at the "
+                             "operating point; give their values with z0=")
+        point = point | dict(zip(z, values))
+        jz = numbers(Rz, point)
+        rhs = np.hstack([numbers(_jacobian(self.residuals, v), point).toarray()
+                         for v in (self.states, self.inputs)])
+        X = solve(jz, rhs) if rhs.size else rhs
+        n = len(self.states)
+        Fz, Gz = (numbers(_jacobian(M, z), point).toarray() for M in (self.f, self.g))
+        out = []
+        for M, E, cols in ((A, Fz, slice(0, n)), (B, Fz, slice(n, None)),
+                           (C, Gz, slice(0, n)), (D, Gz, slice(n, None))):
+            out.append(sympy.Matrix(numbers(M, point).toarray() - E @ X[:, cols]))
+        return (*out, point)
 
     @staticmethod
     def _at(M: sympy.MatrixBase, point: dict, name: str) -> sympy.MatrixBase:
