@@ -1,9 +1,12 @@
 """The structural engine shared by every front end.
 
 Matching of equations to unknowns, block-lower-triangular (BLT) ordering by Tarjan's strongly
-connected components, algebraic-loop blocks, and the elimination of constrained states (the
-storage a bond graph puts in derivative causality). Solving is substitution in causal order
-with ``xreplace``; ``sympy.solve`` is used only on single equations nonlinear in their unknown.
+connected components, algebraic-loop blocks, and index reduction: constrained states (the
+storage a bond graph puts in derivative causality, rigidly joined bodies) are solved for
+explicitly while that stays small, and otherwise the equations are differentiated as they
+stand (Pantelides, with dummy derivatives). Solving is substitution in causal order with
+``xreplace``; ``sympy.solve`` is used only on single equations nonlinear in their unknown and
+on small polynomial constraints.
 """
 
 from __future__ import annotations
@@ -267,16 +270,18 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
     return None
 
 
-_EXPLICIT_UP_TO = 8  # additions in a dependent state's value beyond which states are held
+_EXPLICIT_UP_TO = 8  # additions in a constraint's solution beyond which Pantelides is used
 _SUBSTITUTED_UP_TO = 40  # additions in a value substituted into other equations
 _CRAMER_UP_TO = 6  # unknowns of a linear loop solved by the adjugate when coefficients vary
 _SYMBOLIC_UP_TO = 20_000  # additions in a loop's solution beyond which it stays algebraic
+_TOO_LARGE = object()  # `_solve_linear`: the solution would exceed that
 
 
 def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], origins: str,
                   varying: set = frozenset()):
-    """Solve equations linear in `unknowns`; None when they are not linear. `varying` are
-    the symbols that change along a run (states, inputs, time)."""
+    """Solve equations linear in `unknowns`; None when they are not linear, `_TOO_LARGE`
+    when the solution would exceed ``_SYMBOLIC_UP_TO`` additions. `varying` are the symbols
+    that change along a run (states, inputs, time)."""
     names = set(unknowns)
     jac = sympy.Matrix([[r.diff(v) for v in unknowns] for r in residuals])
     if any(entry.free_symbols & names for entry in jac):
@@ -291,6 +296,8 @@ def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], ori
         # that vanish somewhere the loop is regular. adj(J) b / det(J) divides by the
         # determinant alone, which vanishes only where the loop is truly singular.
         det = jac.det(method="berkowitz")
+        if _additions_exceed(det, _SYMBOLIC_UP_TO // len(unknowns)):
+            return _TOO_LARGE  # each unknown's numerator is as large as det times the rest
         return [_tidy(s / det) for s in jac.adjugate(method="berkowitz") * rhs]
     return [_tidy(s) for s in jac.LUsolve(rhs)]
 
@@ -403,6 +410,8 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
         local[unknowns[i]] = value
     residuals = [(sides[i][0] - sides[i][1]).xreplace(local) for i in tears]
     values = _solve_linear(residuals, torn, origins, varying)
+    if values is _TOO_LARGE:
+        return unsolved  # as for large loops
     if values is None:
         return local, torn, residuals
     solved = dict(zip(torn, values))
@@ -775,15 +784,15 @@ def _differentiate(eqset: EquationSet, structure: Structure, constraints, reache
                 simple[v] = value
     # an unknown whose derivative is an unknown already was differentiated in an earlier
     # round: its equation is not differentiated again
-    algebraic = set(eqset.algebraic)
-    done = {z for z in algebraic if derivative_symbol(z) in algebraic}
+    current = set(eqset.algebraic)
+    done = {z for z in current if derivative_symbol(z) in current}
     differentiated = [i for i in sorted(reached)
                       if i not in matched or (matched[i] not in simple and matched[i] not in done)]
     residuals = {i: sympy.sympify(eqset.equations[i].residual).xreplace(simple)
                  for i in differentiated}
     unknowns = set().union(*(r.free_symbols for r in residuals.values())) & set(
         eqset.unknowns)
-    if unknowns - algebraic:
+    if unknowns - current:
         return None  # a state's derivative in an equation to differentiate: solve explicitly
     held = _choose_states(constraints, eqset, {})
     gone = set(held)
