@@ -107,6 +107,10 @@ def test_the_library_chain_moves_as_the_equation_chain_and_conserves_energy():
         np.testing.assert_allclose(absolute[i], theirs[f"phi{i + 1}"], atol=1e-6)
     np.testing.assert_allclose(ours["b10_x"], theirs["x10"], atol=1e-6)
     assert ours.energy_balance().relative_residual < 1e-6
+    # IDA with the generated sparse Jacobian (358 unknowns) follows the same motion
+    ida = library.simulate(t, x0={"j1_phi": 0.5}, method="IDA", rtol=1e-8, atol=1e-10)
+    assert ida.stats["njev"] > 0
+    np.testing.assert_allclose(ida["b10_x"], ours["b10_x"], atol=1e-5)
 
 
 @pytest.mark.parametrize("make, n, start", [(newton_euler_chain, 2, "phi1"),

@@ -284,9 +284,11 @@ class System:
         z0 : mapping or sequence, optional
             Values of the algebraic variables of a DAE; solved from the residuals if omitted.
         params : mapping, optional
-            Parameter values put in at the point (names or symbols). When they make the point
-            numeric, a DAE's algebraic variables are eliminated numerically: a chain of
-            links with hundreds of them linearizes in a fraction of a second.
+            Parameter values put in at the point (names or symbols), the other parameters at
+            their defaults (``params={}``: every default); without it the parameters stay
+            symbols. When the point is then numeric, a DAE's algebraic variables are
+            eliminated numerically: a chain of links with hundreds of them linearizes in a
+            fraction of a second.
 
         Returns
         -------
@@ -315,8 +317,10 @@ class System:
         point = {x: 0 for x in self.states} | {u: 0 for u in self.inputs}
         point |= resolve_values(x0, self.states, "state")
         point |= resolve_values(u0, self.inputs, "input")
-        point |= {p: as_expression(v) for p, v in resolve_values(params, list(self.params),
-                                                                 "parameter").items()}
+        if params is not None:
+            chosen = {p: v for p, v in self.params.items() if v is not None}
+            chosen |= resolve_values(params, list(self.params), "parameter")
+            point |= {p: as_expression(v) for p, v in chosen.items()}
         A = _jacobian(self.f, self.states)
         B = _jacobian(self.f, self.inputs)
         C = _jacobian(self.g, self.states)

@@ -264,10 +264,27 @@ def _run_sundials(compiled, method, t0, t1, y0, segment, u, p, rtol, atol, max_s
             res[:n] = np.asarray(yp[:n]) - compiled.rhs(t, y, u(t), p)
             res[n:] = compiled.residuals(t, y, u(t), p)
 
+        positions, diagonal, sparsity = _ida_pattern(compiled)
+        signs = np.where(compiled.jac_pattern[0] < n, -1.0, 1.0)  # F = [x' - f; r]
+
+        def jacfn(t, y, yp, res, cj, JJ):
+            stats["njev"] += 1
+            values = np.zeros((n + m) ** 2 if sparsity is None else sparsity.nnz)
+            values[positions] = signs * compiled.jac_values(t, np.asarray(y), u(t), p)
+            values[diagonal] += cj
+            if sparsity is None:
+                JJ[:, :] = values.reshape(n + m, n + m, order="F")
+            else:
+                JJ[:] = values
+
+        if sparsity is not None:
+            options |= {"linsolver": "sparse", "sparsity": sparsity}
         yp0 = np.concatenate([compiled.rhs(t0, y0, u(t0), p), np.zeros(m)])
-        solver = ida.IDA(resfn, algebraic_idx=list(range(n, n + m)) or None,
-                         calc_initcond="yp0" if m else None,
-                         calc_init_dt=(t1 - t0) * 1e-3 if m else 0.0, **options)
+        with warnings.catch_warnings():  # "the sparsity's own difference Jacobian is
+            warnings.simplefilter("ignore", UserWarning)  # ignored": jacfn is meant to be
+            solver = ida.IDA(resfn, jacfn=jacfn, algebraic_idx=list(range(n, n + m)) or None,
+                             calc_initcond="yp0" if m else None,
+                             calc_init_dt=(t1 - t0) * 1e-3 if m else 0.0, **options)
         sol = solver.solve(times, y0, yp0)
     if not sol.success:
         raise SimulationError(f"{method} failed: {sol.message}")
@@ -287,3 +304,23 @@ def _run_sundials(compiled, method, t0, t1, y0, segment, u, p, rtol, atol, max_s
     if event is not None:
         seg_t, seg_y = np.append(seg_t, t_end), np.vstack([seg_y, y_end])
     return seg_t, seg_y, t_end, y_end, event, passing
+
+
+def _ida_pattern(compiled: CompiledSystem):
+    """Where IDA's Jacobian ``dF/dy + cj dF/dy'`` of ``F = [x' - f; r]`` takes the entries
+    of the model's Jacobian and the ``cj`` of the states' diagonal: positions in its
+    column-major dense array (small models) or in the column-major nonzeros of its sparsity
+    pattern (returned too, for the sparse solver; None when dense)."""
+    from scipy.sparse import csc_matrix
+
+    size, n = compiled.n_states + compiled.n_algebraic, compiled.n_states
+    rows, cols = compiled.jac_pattern
+    keys = cols.astype(np.int64) * size + rows
+    diagonal = np.arange(n, dtype=np.int64) * (size + 1)
+    if not compiled.sparse:
+        return keys, diagonal, None
+    union = np.union1d(keys, diagonal)  # sorted: by column, then by row
+    sparsity = csc_matrix((np.ones(len(union)), (union % size, union // size)),
+                          shape=(size, size))
+    sparsity.sort_indices()
+    return np.searchsorted(union, keys), np.searchsorted(union, diagonal), sparsity
