@@ -280,8 +280,8 @@ def _run_sundials(compiled, method, t0, t1, y0, segment, u, p, rtol, atol, max_s
         if sparsity is not None:
             options |= {"linsolver": "sparse", "sparsity": sparsity}
         yp0 = np.concatenate([compiled.rhs(t0, y0, u(t0), p), np.zeros(m)])
-        with warnings.catch_warnings():  # "the sparsity's own difference Jacobian is
-            warnings.simplefilter("ignore", UserWarning)  # ignored": jacfn is meant to be
+        with warnings.catch_warnings():  # sksundae notes that its difference Jacobian over
+            warnings.simplefilter("ignore", UserWarning)  # the sparsity yields to jacfn
             solver = ida.IDA(resfn, jacfn=jacfn, algebraic_idx=list(range(n, n + m)) or None,
                              calc_initcond="yp0" if m else None,
                              calc_init_dt=(t1 - t0) * 1e-3 if m else 0.0, **options)
