@@ -19,9 +19,9 @@ MASS, LENGTH, G = 1.0, 0.5, 9.81
 INERTIA = MASS * LENGTH**2 / 12
 
 
-def newton_euler_chain(n):
+def newton_euler_chain(n, select=None):
     """n uniform rods on hinges: each rod's Newton-Euler equations (centre, absolute angle)
-    and the two hinge constraints, as text."""
+    and the two hinge constraints, as text; `select` adds to the state selection."""
     lines = []
     for i in range(1, n + 1):
         fx, fy = (f"F{a}{i + 1}" if i < n else "0" for a in "xy")
@@ -32,10 +32,10 @@ def newton_euler_chain(n):
         px, py = ((f"x{i - 1} + l/2*sin(phi{i - 1})", f"y{i - 1} - l/2*cos(phi{i - 1})")
                   if i > 1 else ("0", "0"))
         lines += [f"x{i} - l/2*sin(phi{i}) = {px}", f"y{i} + l/2*cos(phi{i}) = {py}"]
-    select = {f"{c}{i}{d}": "avoid" for i in range(1, n + 1) for c in "xy" for d in ("", "_dot")}
+    avoid = {f"{c}{i}{d}": "avoid" for i in range(1, n + 1) for c in "xy" for d in ("", "_dot")}
     return bs.EquationModel(lines, variables=[f"F{a}{i}" for i in range(1, n + 1) for a in "xy"],
                             params={"m": MASS, "l": LENGTH, "J": INERTIA, "g": G},
-                            state_select=select, name=f"rods{n}")
+                            state_select=avoid | (select or {}), name=f"rods{n}")
 
 
 def library_chain(n):
@@ -128,3 +128,9 @@ def test_differentiating_the_equations_moves_a_short_chain_as_solving_them(monke
             for s in (explicit, differentiated)]
     for state in explicit.states:
         np.testing.assert_allclose(runs[1][state.name], runs[0][state.name], atol=1e-7)
+
+
+def test_a_long_chain_whose_top_rod_must_keep_every_coordinate_is_an_error_naming_them():
+    model = newton_euler_chain(12, {"x1": "always", "phi1": "always"})
+    with pytest.raises(bs.ModelError, match=r"no state left .*phi1, x1 must stay states"):
+        model.system()
