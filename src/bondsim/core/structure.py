@@ -271,7 +271,7 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
 
 
 _EXPLICIT_UP_TO = 8  # additions in a constraint's solution beyond which Pantelides is used
-_SUBSTITUTED_UP_TO = 40  # additions in a value substituted into other equations
+_SUBSTITUTED_UP_TO = 20  # additions in a value substituted into other equations
 _CRAMER_UP_TO = 6  # unknowns of a linear loop solved by the adjugate when coefficients vary
 _SYMBOLIC_UP_TO = 20_000  # additions in a loop's solution beyond which it stays algebraic
 _TOO_LARGE = object()  # `_solve_linear`: the solution would exceed that
