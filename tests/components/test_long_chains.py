@@ -134,3 +134,18 @@ def test_a_long_chain_whose_top_rod_must_keep_every_coordinate_is_an_error_namin
     model = newton_euler_chain(12, {"x1": "always", "phi1": "always"})
     with pytest.raises(bs.ModelError, match=r"no state left .*phi1, x1 must stay states"):
         model.system()
+
+
+def test_a_long_chain_driven_by_a_torque_stores_the_work_it_is_given():
+    """A sine torque on the top rod of 12: the input reaches the reduced model, and the work
+    it does equals the change of the stored energy (nothing dissipates)."""
+    model = library_chain(12)
+    source = model.add(pl.Torque("tau"))
+    model.connect(source.frame_b, "b1.frame_a")
+    system = model.system()
+    assert [u.name for u in system.inputs] == ["tau"] and len(system.states) == 24
+    res = system.simulate(np.linspace(0.0, 2.0, 201), inputs={"tau": "sine(2, 3)"},
+                          method="LSODA", rtol=1e-9, atol=1e-11)
+    audit = res.energy_balance()
+    assert audit.supplied[-1] > 0.01
+    assert audit.relative_residual < 1e-4  # the quadrature over the output times
