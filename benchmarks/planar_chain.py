@@ -22,7 +22,9 @@ from __future__ import annotations
 import argparse
 import multiprocessing as mp
 import platform
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -56,23 +58,11 @@ def newton_euler_model(n: int):
 
 
 def library_model(n: int):
-    """The chain from the planar component library."""
-    from bondsim.components import Model
-    from bondsim.components import planar as pl
+    """The chain from the planar component library (`examples/pendulum_chain.py`)."""
+    sys.path.insert(0, str(Path(__file__).parent.parent / "examples"))
+    from pendulum_chain import chain
 
-    model = Model(f"rods{n}")
-    model.add(pl.World("world", g=G))
-    previous = model.add(pl.Fixed("ground")).frame
-    for i in range(1, n + 1):
-        joint, upper, body, lower = model.add(
-            pl.Revolute(f"j{i}"), pl.FixedTranslation(f"a{i}", rx=0.0, ry=-L / 2),
-            pl.Body(f"b{i}", m=M, I=J), pl.FixedTranslation(f"c{i}", rx=0.0, ry=-L / 2))
-        model.connect(previous, joint.frame_a)
-        model.connect(joint.frame_b, upper.frame_a)
-        model.connect(upper.frame_b, body.frame_a)
-        model.connect(body.frame_a, lower.frame_a)
-        previous = lower.frame_b
-    return model
+    return chain(n)
 
 
 def _bondsim_case(make, n: int) -> tuple[float, float, str]:
