@@ -704,7 +704,9 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     variable whose derivative the chain rule needs (a joint angle written as an unknown) is
     promoted to a state, so the equation that fixed it becomes a constraint for the next
     round. Further rounds (in `reduce`) handle the constraints the differentiated ones
-    impose in turn (index 3 of mechanical constraints).
+    impose in turn (index 3 of mechanical constraints). When the constraints or their
+    solutions would hold more than ``_EXPLICIT_UP_TO`` additions, the round differentiates
+    the equations as they stand instead (`_differentiate`).
     """
     constraints, reached = _constraints(eqset, structure)
     if any(_additions_exceed(g, _EXPLICIT_UP_TO) for _, g in constraints) or (
