@@ -144,8 +144,10 @@ def test_a_long_chain_driven_by_a_torque_stores_the_work_it_is_given():
     model.connect(source.frame_b, "b1.frame_a")
     system = model.system()
     assert [u.name for u in system.inputs] == ["tau"] and len(system.states) == 24
-    res = system.simulate(np.linspace(0.0, 2.0, 201), inputs={"tau": "sine(2, 3)"},
-                          method="LSODA", rtol=1e-9, atol=1e-11)
-    audit = res.energy_balance()
-    assert audit.supplied[-1] > 0.01
-    assert audit.relative_residual < 1e-4  # the quadrature over the output times
+    runs = [system.simulate(np.linspace(0.0, 2.0, 201), inputs={"tau": "sine(2, 3)"},
+                            method=method, rtol=1e-9, atol=1e-11) for method in ("LSODA", "IDA")]
+    for res in runs:  # IDA from rest at tight tolerances: it starts from the algebraic rates
+        audit = res.energy_balance()
+        assert audit.supplied[-1] > 0.01
+        assert audit.relative_residual < 1e-4  # the quadrature over the output times
+    np.testing.assert_allclose(runs[1]["b12_x"], runs[0]["b12_x"], atol=1e-6)

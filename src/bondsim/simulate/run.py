@@ -279,7 +279,8 @@ def _run_sundials(compiled, method, t0, t1, y0, segment, u, p, rtol, atol, max_s
 
         if sparsity is not None:
             options |= {"linsolver": "sparse", "sparsity": sparsity}
-        yp0 = np.concatenate([compiled.rhs(t0, y0, u(t0), p), np.zeros(m)])
+        yp0 = np.concatenate([compiled.rhs(t0, y0, u(t0), p), _algebraic_rates(
+            compiled, t0, (t1 - t0) * 1e-7, y0, u, p)])
         with warnings.catch_warnings():  # sksundae notes that its difference Jacobian over
             warnings.simplefilter("ignore", UserWarning)  # the sparsity yields to jacfn
             solver = ida.IDA(resfn, jacfn=jacfn, algebraic_idx=list(range(n, n + m)) or None,
@@ -324,3 +325,22 @@ def _ida_pattern(compiled: CompiledSystem):
                           shape=(size, size))
     sparsity.sort_indices()
     return np.searchsorted(union, keys), np.searchsorted(union, diagonal), sparsity
+
+
+def _algebraic_rates(compiled: CompiledSystem, t0: float, dt: float, y0: np.ndarray, u,
+                     p) -> np.ndarray:
+    """dz/dt at the start, by a difference: z solved at the start (from the guess in `y0`)
+    and a small step `dt` along the state equations. IDA starts its first step from these;
+    zeros, while the inputs or the motion already move the algebraic variables, fail its
+    error test at tight tolerances. Zeros when Newton fails (IDA corrects the start)."""
+    n, m = compiled.n_states, compiled.n_algebraic
+    if not m:
+        return np.zeros(0)
+    try:
+        start = np.array(y0, dtype=float)
+        start[n:] = compiled.solve_algebraic(t0, start, u(t0), p)
+        ahead = start.copy()
+        ahead[:n] += dt * compiled.rhs(t0, start, u(t0), p)
+        return (compiled.solve_algebraic(t0 + dt, ahead, u(t0 + dt), p) - start[n:]) / dt
+    except SimulationError:
+        return np.zeros(m)
