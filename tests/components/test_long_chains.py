@@ -151,3 +151,26 @@ def test_a_long_chain_driven_by_a_torque_stores_the_work_it_is_given():
         assert audit.supplied[-1] > 0.01
         assert audit.relative_residual < 1e-4  # the quadrature over the output times
     np.testing.assert_allclose(runs[1]["b12_x"], runs[0]["b12_x"], atol=1e-6)
+
+
+def test_a_long_closed_chain_keeps_one_degree_of_freedom_less_and_both_solvers_agree():
+    """12 rods whose lower end slides on a vertical guide through the hinge: the closure
+    x_end = 0 leaves 11 degrees of freedom. Driven by a torque at the top, LSODA (Newton on
+    the algebraic variables) and IDA follow the same motion, and the work is stored."""
+    n = 12
+    model = library_chain(n)
+    guide, slide, pin = model.add(pl.Fixed("guide"), pl.Prismatic("slide", rx=0.0, ry=1.0),
+                                  pl.Revolute("pin"))
+    model.connect(guide.frame, slide.frame_a)
+    model.connect(slide.frame_b, pin.frame_a)
+    model.connect(pin.frame_b, f"c{n}.frame_b")
+    source = model.add(pl.Torque("tau"))
+    model.connect(source.frame_b, "b1.frame_a")
+    system = model.system()
+    assert len(system.states) == 2 * (n - 1)
+    runs = [system.simulate(np.linspace(0.0, 1.0, 51), inputs={"tau": "sine(2, 3)"},
+                            method=method, rtol=1e-9, atol=1e-11) for method in ("LSODA", "IDA")]
+    for name in ("b1_phi", "b6_x", "b12_y"):
+        np.testing.assert_allclose(runs[1][name], runs[0][name], atol=1e-7)
+    assert abs(runs[0]["b12_phi"]).max() > 1e-3  # it moves
+    assert runs[0].energy_balance().relative_residual < 3e-4  # quadrature over 51 outputs
