@@ -71,7 +71,7 @@ def test_a_long_chain_differentiates_its_equations_and_keeps_the_order_of_its_jo
         f"phi{i}{d}" for i in range(1, 13) for d in ("", "_dot"))
     # every residual keeps the size of one link: nothing holds the chain above it
     assert max(sp.count_ops(r) for r in system.residuals) < 60
-    # the rods' centres are dependent states, evaluated along a run
+    # the rods' centres are dependent states (a run evaluates them: see the library test)
     assert {f"x{i}" for i in range(1, 13)} <= {s.name for s in system.dependent}
 
 
