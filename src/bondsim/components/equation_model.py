@@ -65,8 +65,9 @@ class Sorting:
         for k, step in enumerate(self.reductions, start=1):
             how = " (the equations differentiated as they stand)" if step.as_equations else ""
             lines.append(f"  index reduction, round {k}{how}:")
-            lines += [f"    constraint among states, differentiated: {next(texts)}"
-                      for _ in step.constraints]
+            kind = ("left over, differentiated with the equations it is solved through"
+                    if step.as_equations else "constraint among states, differentiated")
+            lines += [f"    {kind}: {next(texts)}" for _ in step.constraints]
             lines.append(f"    states it determines: {_names(step.states)}")
             if step.kept:
                 lines.append(f"    kept algebraic (not solved explicitly): {_names(step.kept)}")
