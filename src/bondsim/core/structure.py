@@ -803,18 +803,17 @@ def _differentiate(eqset: EquationSet, structure: Structure, constraints, reache
     dummies = [derivative_symbol(z) for z in involved]
     algebraic = [*eqset.algebraic, *(derivative_symbol(x) for x in held), *held, *dummies]
     widened = replace(eqset, states=kept, algebraic=algebraic)
-    inputs, promoted = list(eqset.inputs), []
-    roles = (set(kept), set(algebraic))
+    # every algebraic variable of these equations has a derivative unknown now, so the chain
+    # rule promotes none of them to a state
+    inputs, roles = list(eqset.inputs), (set(kept), set(algebraic))
     equations = list(eqset.equations)
     for i in differentiated:
         eq, v = eqset.equations[i], matched.get(i)
-        rate = _rate(residuals[i], widened, inputs, eq.origin, promoted, roles)
+        rate = _rate(residuals[i], widened, inputs, eq.origin, [], roles)
         hint = derivative_symbol(v) if v in involved else None
         equations.append(Equation(rate, 0, f"{eq.origin} (differentiated)", hint))
     reduced = replace(
         widened,
-        algebraic=[z for z in algebraic if z not in promoted],
-        states=kept + promoted,
         equations=equations,
         inputs=inputs,
         prefer_dependent=[x for x in eqset.prefer_dependent if x not in gone],
@@ -822,7 +821,7 @@ def _differentiate(eqset: EquationSet, structure: Structure, constraints, reache
     )
     record = Differentiation(tuple(eq for eq, _ in constraints), tuple(held),
                              tuple(derivative_symbol(x) for x in held) + tuple(dummies),
-                             tuple(held), tuple(promoted), as_equations=True)
+                             tuple(held), (), as_equations=True)
     return reduced, {}, record
 
 
