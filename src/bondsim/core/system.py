@@ -8,13 +8,14 @@ from typing import Any
 import numpy as np
 import sympy
 
+from .derivatives import jacobian as _jacobian
+from .derivatives import sparse_matrix as _matrix
 from .errors import ModelError
 from .expressions import as_expression
 from .symbols import derivative_symbol, resolve_values, t
 
 __all__ = ["System", "LinearSystem"]
 
-_DENSE_LIMIT = 10_000  # matrices with more entries than this stay sparse
 
 
 def _symbols(items: Sequence[Any] | None, what: str) -> list[sympy.Symbol]:
@@ -36,72 +37,6 @@ def _column(exprs: Any, length: int, what: str) -> sympy.Matrix:
     if column.rows != length:
         raise ModelError(f"{what} has {column.rows} entries, expected {length}")
     return column
-
-
-def _jacobian(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> sympy.MatrixBase:
-    """Sparse Jacobian from the terms of each expression.
-
-    A term that is a coefficient times one variable gives its coefficient directly; only the
-    other terms are differentiated, the variables made real so that ``abs`` and ``sign`` have
-    their real derivatives (``d|x|/dx = sign(x)``).
-    """
-    columns = {x: j for j, x in enumerate(wrt)}
-    entries: dict[tuple[int, int], list] = {}
-    for i, expr in enumerate(exprs):
-        for term in sympy.Add.make_args(expr):
-            for x in term.free_symbols & columns.keys():
-                coeff, rest = term.as_independent(x, as_Add=False)
-                d = coeff if rest == x else _real_diff(term, x)
-                if d != 0:
-                    entries.setdefault((i, columns[x]), []).append(d)
-    total = {key: sympy.Add(*terms) for key, terms in entries.items()}
-    return _matrix(len(exprs), len(wrt), {k: v for k, v in total.items() if v != 0})
-
-
-_PIECEWISE_CONSTANT = (sympy.sign, sympy.Heaviside, sympy.floor, sympy.ceiling)
-
-
-def _derivative(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr:
-    """d(expr)/dx by the sum, product, power and chain rules over the expression tree, sympy's
-    ``diff`` only for other nodes: the same derivative without its per-node dispatch, which
-    dominated compiling large mechanisms (16 ms a Jacobian entry)."""
-    if x not in expr.free_symbols:
-        return sympy.S.Zero
-    if expr == x:
-        return sympy.S.One
-    if expr.is_Add:
-        return sympy.Add(*(_derivative(a, x) for a in expr.args))
-    if expr.is_Mul:
-        factors = expr.args
-        return sympy.Add(*(
-            sympy.Mul(*factors[:k], _derivative(f, x), *factors[k + 1:])
-            for k, f in enumerate(factors) if x in f.free_symbols))
-    if expr.is_Pow and x not in expr.exp.free_symbols:
-        base, exponent = expr.args
-        return exponent * base ** (exponent - 1) * _derivative(base, x)
-    if isinstance(expr, sympy.Function) and len(expr.args) == 1:
-        try:
-            outer = expr.fdiff(1)
-        except (sympy.ArgumentIndexError, NotImplementedError):
-            return expr.diff(x)
-        return outer * _derivative(expr.args[0], x)
-    return expr.diff(x)
-
-
-def _real_diff(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr:
-    if not expr.has(sympy.Abs, *_PIECEWISE_CONSTANT, sympy.re, sympy.im):
-        return _derivative(expr, x)
-    # sign, Heaviside, floor, ceiling are locally constant: their derivative is zero wherever
-    # it is defined, so they are held fixed while differentiating
-    held = {a: sympy.Dummy() for a in expr.atoms(*_PIECEWISE_CONSTANT)}
-    real = {s: sympy.Dummy(s.name, real=True) for s in expr.free_symbols}
-    back = {r: s for s, r in real.items()} | {d: a for a, d in held.items()}
-    return expr.xreplace(held).xreplace(real).diff(real[x]).xreplace(back)
-
-
-def _matrix(rows: int, cols: int, entries: dict) -> sympy.MatrixBase:
-    sparse = sympy.SparseMatrix(rows, cols, entries)
-    return sympy.Matrix(sparse) if rows * cols <= _DENSE_LIMIT else sparse
 
 
 def _numeric_at(system: System, point: dict) -> bool:

@@ -19,7 +19,8 @@ from sympy.printing.pycode import PythonCodePrinter
 from ..core.errors import ModelError, SimulationError
 from ..core.expressions import as_expression
 from ..core.symbols import resolve_values
-from ..core.system import System, _jacobian
+from ..core.derivatives import jacobian as _jacobian
+from ..core.system import System
 
 __all__ = ["CompiledSystem", "NewtonODE", "compile_system"]
 

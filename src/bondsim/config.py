@@ -1,0 +1,45 @@
+"""Every threshold and default bondsim uses, in one place.
+
+The values are plain module constants, read where they are used (``config.GRID_POINTS``), so a
+user may change one for a session (``bondsim.config.MAX_OUTPUT_POINTS = 10**8``). Nothing here
+imports any other part of bondsim.
+
+Examples
+--------
+>>> import bondsim.config as config
+>>> config.GRID_POINTS, config.RTOL, config.ATOL
+(1001, 1e-06, 1e-09)
+"""
+
+from __future__ import annotations
+
+# --- time responses ---------------------------------------------------------------------------
+GRID_POINTS = 1001  # output points when a time argument is a number T (the interval [0, T])
+MAX_OUTPUT_POINTS = 10_000_000  # output points x variables a result may hold
+MAX_EVENTS = 10_000  # event occurrences before a run stops
+
+# --- solvers (one SolverOptions default set) ---------------------------------------------------
+METHOD_ODE = "LSODA"  # default method for explicit state equations
+METHOD_DAE = "IDA"  # default method for models that keep algebraic variables
+RTOL = 1e-6
+ATOL = 1e-9
+MAX_STEPS = 500_000  # solver steps in one run before it is a SimulationError
+SPARSE_FROM = 100  # unknowns from which Jacobians are handed to solvers sparse
+
+# --- symbolic work -----------------------------------------------------------------------------
+DENSE_LIMIT = 10_000  # symbolic matrices with more entries than this stay sparse
+EXPLICIT_UP_TO = 8  # additions in a constraint's solution beyond which Pantelides is used
+SUBSTITUTED_UP_TO = 20  # additions in a value substituted into other equations
+CRAMER_UP_TO = 6  # unknowns of a linear loop solved by the adjugate when coefficients vary
+SYMBOLIC_UP_TO = 20_000  # additions in a loop's solution beyond which it stays algebraic
+EQUILIBRIUM_LINEAR_LIMIT = 12  # unknowns solved symbolically for a linear equilibrium
+EQUILIBRIUM_NONLINEAR_LIMIT = 3  # ... and for a nonlinear one
+EXACT_POLES_UP_TO = 4  # order up to which poles are given in closed form
+LAGRANGE_SYMBOLIC_LIMIT = 3  # coordinates up to which a full mass matrix is inverted symbolically
+LAGRANGE_BLOWUP_OPS = 5_000  # operations beyond which a symbolic inverse is abandoned
+
+# --- reading text and files --------------------------------------------------------------------
+MAX_EXPRESSION_LENGTH = 10_000  # characters of one expression
+MAX_EXPRESSION_DEPTH = 100  # nesting levels of one expression
+MAX_FILE_BYTES = 5_000_000  # size of a model file or bond-list text
+MAX_LINE_LENGTH = 100_000  # characters of one line

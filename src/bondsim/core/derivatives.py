@@ -1,0 +1,140 @@
+"""Symbolic derivatives: the one differentiation helper of bondsim.
+
+`derivative` differentiates by the sum, product, power and chain rules over the expression tree
+and calls sympy's ``diff`` only for other nodes; `jacobian` builds a sparse Jacobian from the
+terms of each expression. The structural engine, linearization and code generation all use
+these two.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import sympy
+
+from .. import config
+
+__all__ = ["derivative", "jacobian", "sparse_matrix"]
+
+
+def jacobian(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> sympy.MatrixBase:
+    """Sparse Jacobian from the terms of each expression.
+
+    A term that is a coefficient times one variable gives its coefficient directly; only the
+    other terms are differentiated, the variables made real so that ``abs`` and ``sign`` have
+    their real derivatives (``d|x|/dx = sign(x)``).
+
+    Parameters
+    ----------
+    exprs : sympy.Matrix or sequence of sympy.Expr
+        The functions, one per row.
+    wrt : sequence of sympy.Symbol
+        The variables, one per column.
+
+    Returns
+    -------
+    sympy.Matrix or sympy.SparseMatrix
+        Dense up to `bondsim.config.DENSE_LIMIT` entries, sparse beyond.
+
+    Examples
+    --------
+    >>> x, y, k = sympy.symbols("x y k")
+    >>> jacobian(sympy.Matrix([k * x + y**2, abs(x)]), [x, y])
+    Matrix([
+    [      k, 2*y],
+    [sign(x),   0]])
+    """
+    columns = {x: j for j, x in enumerate(wrt)}
+    entries: dict[tuple[int, int], list] = {}
+    for i, expr in enumerate(exprs):
+        for term in sympy.Add.make_args(expr):
+            for x in term.free_symbols & columns.keys():
+                coeff, rest = term.as_independent(x, as_Add=False)
+                d = coeff if rest == x else _real_diff(term, x)
+                if d != 0:
+                    entries.setdefault((i, columns[x]), []).append(d)
+    total = {key: sympy.Add(*terms) for key, terms in entries.items()}
+    return sparse_matrix(len(exprs), len(wrt), {k: v for k, v in total.items() if v != 0})
+
+
+_PIECEWISE_CONSTANT = (sympy.sign, sympy.Heaviside, sympy.floor, sympy.ceiling)
+
+
+def derivative(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr:
+    """d(expr)/dx by the sum, product, power and chain rules over the expression tree.
+
+    sympy's ``diff`` is called only for other nodes: the same derivative without its per-node
+    dispatch, which dominated compiling large mechanisms (16 ms a Jacobian entry).
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+    x : sympy.Symbol
+
+    Returns
+    -------
+    sympy.Expr
+
+    Examples
+    --------
+    >>> x, a = sympy.symbols("x a")
+    >>> derivative(a * sympy.sin(x**2), x)
+    2*a*x*cos(x**2)
+    """
+    if x not in expr.free_symbols:
+        return sympy.S.Zero
+    if expr == x:
+        return sympy.S.One
+    if expr.is_Add:
+        return sympy.Add(*(derivative(a, x) for a in expr.args))
+    if expr.is_Mul:
+        factors = expr.args
+        return sympy.Add(*(
+            sympy.Mul(*factors[:k], derivative(f, x), *factors[k + 1:])
+            for k, f in enumerate(factors) if x in f.free_symbols))
+    if expr.is_Pow and x not in expr.exp.free_symbols:
+        base, exponent = expr.args
+        return exponent * base ** (exponent - 1) * derivative(base, x)
+    if isinstance(expr, sympy.Function) and len(expr.args) == 1:
+        try:
+            outer = expr.fdiff(1)
+        except (sympy.ArgumentIndexError, NotImplementedError):
+            return expr.diff(x)
+        return outer * derivative(expr.args[0], x)
+    return expr.diff(x)
+
+
+def _real_diff(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr:
+    if not expr.has(sympy.Abs, *_PIECEWISE_CONSTANT, sympy.re, sympy.im):
+        return derivative(expr, x)
+    # sign, Heaviside, floor, ceiling are locally constant: their derivative is zero wherever
+    # it is defined, so they are held fixed while differentiating
+    held = {a: sympy.Dummy() for a in expr.atoms(*_PIECEWISE_CONSTANT)}
+    real = {s: sympy.Dummy(s.name, real=True) for s in expr.free_symbols}
+    back = {r: s for s, r in real.items()} | {d: a for a, d in held.items()}
+    return expr.xreplace(held).xreplace(real).diff(real[x]).xreplace(back)
+
+
+def sparse_matrix(rows: int, cols: int, entries: dict) -> sympy.MatrixBase:
+    """A symbolic matrix from its nonzero entries, dense when small.
+
+    Parameters
+    ----------
+    rows, cols : int
+    entries : dict
+        ``(i, j) -> value`` of the nonzero entries.
+
+    Returns
+    -------
+    sympy.Matrix or sympy.SparseMatrix
+        Dense up to `bondsim.config.DENSE_LIMIT` entries, sparse beyond.
+
+    Examples
+    --------
+    >>> sparse_matrix(2, 2, {(0, 1): 3})
+    Matrix([
+    [0, 3],
+    [0, 0]])
+    """
+    sparse = sympy.SparseMatrix(rows, cols, entries)
+    return sympy.Matrix(sparse) if rows * cols <= config.DENSE_LIMIT else sparse
