@@ -15,6 +15,7 @@ System: 2 states [p_m, q_k], 1 input [F], 0 outputs []
   dq_k/dt = p_m/m
 """
 
+from . import config
 from .bondgraph import (
     GY,
     MGY,
@@ -37,11 +38,23 @@ from .bondgraph import (
     Sf,
     Zero,
 )
-from .core.errors import BondsimError, CausalityError, ModelError, ParseError, SimulationError
+from .core.energy import Energy
+from .core.errors import (
+    BondsimError,
+    CausalityError,
+    ConvergenceError,
+    DesignError,
+    MissingDependency,
+    ModelError,
+    ParseError,
+    SimulationError,
+    StructureError,
+)
 from .core.symbols import t
 from .core.system import LinearSystem, System
 from .io import Model, load, save
 from .simulate.events import Event
+from .simulate.options import SolverOptions
 from .simulate.result import SimResult
 from .simulate.sweep import SweepTable, sweep
 from .viz.drawing import draw
@@ -81,6 +94,8 @@ def __getattr__(name: str):
 __all__ = [
     "BondGraph", "Bond", "CausalityReport", "Se", "Sf", "MSe", "MSf", "R", "C", "I", "TF",
     "GY", "MTF", "MGY", "Zero", "One", "De", "Df", "Dq", "Dp", "System", "LinearSystem",
-    "BondsimError", "ModelError", "CausalityError", "ParseError", "SimulationError", "t",
+    "BondsimError", "ModelError", "CausalityError", "ParseError", "SimulationError",
+    "StructureError", "ConvergenceError", "DesignError", "MissingDependency", "Energy",
+    "SolverOptions", "config", "t",
     "Event", "SimResult", "sweep", "SweepTable", "Model", "load", "save", "draw", *_LAZY,
 ]

@@ -98,7 +98,7 @@ def test_atwood_machine_trades_potential_for_kinetic_energy():
     balance = res.energy_balance()
     a = 2.0 * 9.81 / (3.0 + 1.0 + 0.02 / 0.1**2)
     kinetic = (3.0 + 1.0 + 0.02 / 0.1**2) * (a * 1.0) ** 2 / 2  # (m1 + m2 + J/r^2) v^2/2
-    stored = system.energy["stored"]
+    stored = system.energy.stored
     moving = res.evaluate(stored["m1"] + stored["m2"] + stored["pulley"])
     assert moving[-1] == pytest.approx(kinetic, rel=1e-8)
     assert balance.stored[-1] - balance.stored[0] == pytest.approx(0.0, abs=1e-8 * kinetic)

@@ -288,7 +288,7 @@ def test_bond_graph_rl_circuit_feeds_component_emf():
                          {"La_i": "arm_p_La/arm_La", "rotor_phi": "rotor_phi",
                           "rotor_w": "rotor_w"})
     # energy terms carry over: stored La energy and Ra dissipation in the component's names
-    assert mixed.energy["stored"]["arm"] == sympy.sympify("arm_p_La**2/(2*arm_La)")
+    assert mixed.energy.stored["arm"] == sympy.sympify("arm_p_La**2/(2*arm_La)")
     res = mixed.simulate(np.linspace(0, 0.2, 401), inputs={"u": 1.0}, rtol=1e-10,
                          atol=1e-12)
     w = res["rotor_w"]

@@ -223,7 +223,7 @@ def test_a_torque_spins_a_free_body_and_supplies_its_power():
     system = m.system()
     rates = dict(zip((s.name for s in system.states), system.f))
     assert rates["body_w"] == sp.Symbol("motor") / sp.Symbol("I")
-    assert system.energy["supplied"]["motor"] == sp.Symbol("motor") * sp.Symbol("body_w")
+    assert system.energy.supplied["motor"] == sp.Symbol("motor") * sp.Symbol("body_w")
 
 
 def test_a_slider_on_a_spring_through_the_prismatic_flange_oscillates_at_sqrt_c_over_m():

@@ -68,7 +68,7 @@ def test_hamiltonian_simulation_matches_lagrangian_and_conserves_h():
     r_h = ham.simulate(3, x0={"theta1": 0.8}, **opts)
     r_l = lag.simulate(3, x0={"theta1": 0.8}, **opts)
     np.testing.assert_allclose(r_h["theta2"], r_l["theta2"], atol=1e-7)
-    H = r_h.evaluate(ham.energy["stored"]["H"])
+    H = r_h.evaluate(ham.energy.stored["H"])
     assert np.ptp(H) < 1e-8 * abs(H[0])
 
 
@@ -84,7 +84,7 @@ def test_to_hamiltonian_of_a_system_without_kinetic_energy_is_an_error():
         to_hamiltonian(bs.System([x], [-x]))
     rc = bs.BondGraph.from_text("Se:E -> 1:a\n1:a -> R:R1\n1:a -> C:C1").state_equations()
     with pytest.raises(bs.ModelError, match="Lagrangian System"):
-        rc.to_hamiltonian()
+        to_hamiltonian(rc)
 
 
 def test_system_to_hamiltonian_is_the_canonical_change_of_state():
@@ -93,7 +93,7 @@ def test_system_to_hamiltonian_is_the_canonical_change_of_state():
     sys = bs.lagrangian([x], T=m * sp.Symbol("x_dot") ** 2 / 2, V=k * x**2 / 2,
                         dissipation=b * sp.Symbol("x_dot") ** 2 / 2, forces={x: F},
                         inputs=["F"])
-    canonical = sys.to_hamiltonian()
+    canonical = to_hamiltonian(sys)
     p = sp.Symbol("p_x")
     assert canonical.states == [x, p]
     assert sp.simplify(canonical.f[0] - p / m) == 0
@@ -106,7 +106,7 @@ def test_system_to_hamiltonian_of_the_double_pendulum_matches_hamiltons_equation
     v1, v2 = sp.symbols("q1_dot q2_dot")
     T = m * l**2 * (v1**2 + v2**2 / 2 + v1 * v2 * sp.cos(q1 - q2))
     V = -m * g * l * (2 * sp.cos(q1) + sp.cos(q2))
-    canonical = bs.lagrangian([q1, q2], T=T, V=V).to_hamiltonian()
+    canonical = to_hamiltonian(bs.lagrangian([q1, q2], T=T, V=V))
     direct = bs.hamiltonian([q1, q2], T=T, V=V)
     point = {q1: 0.3, q2: -0.2, sp.Symbol("p_q1"): 0.7, sp.Symbol("p_q2"): -0.4, m: 1.3,
              l: 0.8, g: 9.81}

@@ -87,7 +87,7 @@ def test_double_pendulum_conserves_energy_over_a_long_run():
     values = {"m1": 1.0, "m2": 1.0, "l1": 1.0, "l2": 1.0, "g": 9.81}
     res = sys.simulate(20, x0={"theta1": 1.2, "theta2": -0.4}, params=values,
                        method="DOP853", rtol=1e-10, atol=1e-12)
-    E = res.evaluate(sum(sys.energy["stored"].values()))
+    E = res.evaluate(sum(sys.energy.stored.values()))
     assert np.max(np.abs(E - E[0])) < 1e-7 * abs(E[0])
     # and it is a chaotic-looking motion, not a trivial one
     assert np.ptp(res["theta2"]) > 1.0
@@ -127,7 +127,7 @@ def test_four_links_keep_the_mass_matrix_form():
     assert sys.is_dae and len(sys.algebraic) == 4
     res = sys.simulate(1, x0={"q1": 0.3}, params={"g": 9.81}, method="IDA", rtol=1e-9,
                        atol=1e-11)
-    E = res.evaluate(sum(sys.energy["stored"].values()))
+    E = res.evaluate(sum(sys.energy.stored.values()))
     assert np.max(np.abs(E - E[0])) < 1e-5
 
 
@@ -194,8 +194,8 @@ def test_energy_audit_of_a_driven_damped_oscillator():
     sys = lagrangian([x], T=[PointMass(m, x=x)], V=[Spring(k, x)],
                      dissipation=[Damper(b, x)], forces=[Force(F, x)], inputs=["F"],
                      params={"m": 1.0, "k": 4.0, "b": 0.5})
-    assert set(sys.energy["stored"]) == {"T", "V"}
-    assert sp.simplify(sys.energy["dissipated"]["dissipation"] - b * x_dot**2) == 0
+    assert set(sys.energy.stored) == {"T", "V"}
+    assert sp.simplify(sys.energy.dissipated["dissipation"] - b * x_dot**2) == 0
     res = sys.simulate(10, inputs={"F": lambda t: np.sin(2 * t)}, rtol=1e-10, atol=1e-12,
                        method="DOP853")
     balance = res.energy_balance()

@@ -28,7 +28,7 @@ def test_four_link_chain_in_mass_matrix_form_on_an_explicit_method_conserves_ene
     newton = sys.simulate(1, x0=x0, params=params, method="DOP853", rtol=1e-10, atol=1e-12)
     ida = sys.simulate(1, x0=x0, params=params, method="IDA", rtol=1e-9, atol=1e-11)
     np.testing.assert_allclose(newton.x, ida.x, atol=1e-5)
-    E = newton.evaluate(sum(sys.energy["stored"].values()))
+    E = newton.evaluate(sum(sys.energy.stored.values()))
     assert np.max(np.abs(E - E[0])) < 1e-8
     # the algebraic variables in the result satisfy the residuals at every output time
     compiled = bs.simulate.compiled.compile_system(sys)

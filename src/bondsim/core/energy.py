@@ -112,6 +112,18 @@ class Energy:
         return cls(**value)
 
     @property
+    def terms(self) -> dict[str, dict[str, sympy.Expr]]:
+        """The mapping form ``{"stored": {...}, "supplied": {...}, "dissipated": {...}}`` that
+        equation builders (`EquationSet`) collect terms in.
+
+        Examples
+        --------
+        >>> Energy(stored={"C": "q**2/2"}).terms
+        {'stored': {'C': q**2/2}, 'supplied': {}, 'dissipated': {}}
+        """
+        return {kind: dict(getattr(self, kind)) for kind in _KINDS}
+
+    @property
     def total_stored(self) -> sympy.Expr:
         """The sum of the stored terms, the model's energy function ``H``."""
         return sympy.Add(*self.stored.values())

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import importlib
+import math
+import numbers
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -10,15 +14,48 @@ import sympy
 
 from .derivatives import jacobian as _jacobian
 from .derivatives import sparse_matrix as _matrix
-from .errors import ModelError
+from .energy import Energy
+from .errors import ModelError, optional_import
 from .expressions import as_expression
 from .symbols import derivative_symbol, resolve_values, t
 
-__all__ = ["System", "LinearSystem"]
+__all__ = ["System", "LinearSystem", "FrozenDict", "Symbols"]
 
 
+class Symbols(tuple):
+    """The names of a System's states, inputs, outputs or algebraic variables: an immutable
+    sequence of symbols that also compares equal to a list of the same symbols.
 
-def _symbols(items: Sequence[Any] | None, what: str) -> list[sympy.Symbol]:
+    Examples
+    --------
+    >>> x, v = sympy.symbols("x v")
+    >>> Symbols([x, v]) == [x, v], Symbols([x, v]) == (x, v)
+    (True, True)
+    """
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, list):
+            other = tuple(other)
+        return tuple.__eq__(self, other)
+
+    def __ne__(self, other: object) -> bool:
+        result = self.__eq__(other)
+        return result if result is NotImplemented else not result
+
+    __hash__ = tuple.__hash__
+
+    def __repr__(self) -> str:
+        return repr(list(self))
+
+    def __add__(self, other: Any) -> Any:
+        if isinstance(other, list):
+            return list(self) + other
+        return tuple.__add__(self, other)
+
+
+def _symbols(items: Sequence[Any] | None, what: str) -> Symbols:
+    if isinstance(items, str):
+        raise TypeError(f"{what} must be a sequence of names or symbols, got the string {items!r}")
     out = []
     for item in items or ():
         if isinstance(item, str):
@@ -26,17 +63,59 @@ def _symbols(items: Sequence[Any] | None, what: str) -> list[sympy.Symbol]:
         if not isinstance(item, sympy.Symbol):
             raise ModelError(f"{what} must be given as names or sympy symbols, got {item!r}")
         out.append(item)
-    return out
+    return Symbols(out)
 
 
-def _column(exprs: Any, length: int, what: str) -> sympy.Matrix:
+def _column(exprs: Any, length: int, what: str) -> sympy.ImmutableMatrix:
     if exprs is None:
         exprs = []
-    column = sympy.Matrix(list(exprs)) if not isinstance(exprs, sympy.MatrixBase) else exprs
-    column = column.reshape(len(column), 1) if len(column) else sympy.zeros(0, 1)
-    if column.rows != length:
-        raise ModelError(f"{what} has {column.rows} entries, expected {length}")
-    return column
+    if isinstance(exprs, str):
+        raise TypeError(f"{what} must be a sequence of expressions, got the string {exprs!r}")
+    if isinstance(exprs, sympy.MatrixBase):
+        entries = list(exprs)
+    else:
+        entries = [as_expression(e) for e in exprs]
+    if len(entries) != length:
+        raise ModelError(f"{what} has {len(entries)} entries, expected {length}")
+    return sympy.ImmutableMatrix(len(entries), 1, entries) if entries else \
+        sympy.ImmutableMatrix.zeros(0, 1)
+
+
+class FrozenDict(dict):
+    """A dict that refuses changes: the mappings a System holds (parameters, dependent states).
+
+    Examples
+    --------
+    >>> d = FrozenDict({"k": 1})
+    >>> d["k"] = 2
+    Traceback (most recent call last):
+    ...
+    TypeError: this mapping belongs to an immutable System; use System.replace(...)
+    """
+
+    def _refuse(self, *args: Any, **kwargs: Any) -> None:
+        raise TypeError("this mapping belongs to an immutable System; use System.replace(...)")
+
+    __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = _refuse
+    __ior__ = _refuse
+
+    def __reduce__(self):
+        return (FrozenDict, (dict(self),))
+
+
+_BACKENDS = ("analysis", "simulate", "io", "control", "viz", "export")
+
+
+def _backend(module: str):
+    """The back-end module ``bondsim.<module>``, imported on first use.
+
+    This is the only way the hub reaches a back end: its few convenience methods
+    (`System.simulate`, `System.equilibrium`, the analyses of `LinearSystem`) delegate here,
+    so that ``import bondsim.core`` loads no back end and imports stay one-way.
+    """
+    if module.partition(".")[0] not in _BACKENDS:
+        raise ValueError(f"{module!r} is not a back end of bondsim")
+    return importlib.import_module(f"bondsim.{module}")
 
 
 def _numeric_at(system: System, point: dict) -> bool:
@@ -44,14 +123,41 @@ def _numeric_at(system: System, point: dict) -> bool:
     algebraic variables has a number."""
     known = set(point) | set(system.algebraic)
     free = set().union(*(M.free_symbols for M in (system.f, system.g, system.residuals)))
-    return free <= known and all(sympy.sympify(v).is_number for v in point.values())
+    return free <= known and all(as_expression(v).is_number for v in point.values())
 
 
+def _check_default(symbol: sympy.Symbol, value: Any) -> Any:
+    """A parameter default as given, refused when it is NaN, infinite or complex."""
+    if value is None or isinstance(value, str):
+        return value
+    if isinstance(value, bool):
+        raise TypeError(f"parameter {symbol.name}: a default must be a number or expression, "
+                        f"not {value!r}")
+    if isinstance(value, numbers.Number) and not isinstance(value, sympy.Basic):
+        if isinstance(value, numbers.Complex) and not isinstance(value, numbers.Real):
+            raise ModelError(f"parameter {symbol.name} = {value!r}: complex values are not "
+                             "allowed")
+        if not math.isfinite(float(value)):
+            raise ModelError(f"parameter {symbol.name} = {value!r}: give a finite number")
+        return value
+    expr = as_expression(value)
+    if expr.has(sympy.nan, sympy.zoo, sympy.oo, -sympy.oo) or (
+            expr.is_number and expr.is_real is False):
+        raise ModelError(f"parameter {symbol.name} = {expr}: give a finite real value")
+    return value
+
+
+@dataclass(frozen=True, eq=False, init=False)
 class System:
     """A symbolic state-space model: ``dx/dt = f(x, u, p, t)``, ``y = g(x, u, p, t)``.
 
     When the model cannot be reduced to explicit ODEs it also has algebraic variables `z` and
     residuals ``0 = r(x, z, u, p, t)`` (a semi-explicit DAE); `f` and `g` may then contain `z`.
+
+    A System is an immutable value: assigning an attribute raises `AttributeError`, and
+    `replace` returns a changed copy. Back ends cache what they derive from it (compiled code,
+    Jacobians) themselves, keyed weakly on the object; equal-looking Systems are distinct
+    objects (identity hash).
 
     Parameters
     ----------
@@ -64,16 +170,36 @@ class System:
     params : dict, optional
         Parameter symbol (or name) -> default value or None. Free symbols of the equations that
         are not states, inputs, algebraic variables or time are parameters without default.
+        Defaults that are NaN, infinite or complex are refused.
     algebraic : list of sympy.Symbol, optional
     residuals : sequence of sympy.Expr, optional
         One per algebraic variable.
     dependent : dict, optional
         States eliminated by constraints (derivative causality), symbol -> expression of the
         remaining states and inputs.
-    energy : dict, optional
-        For energy audits: ``{"stored": {name: energy}, "supplied": {name: power},
-        "dissipated": {name: power}}`` as expressions of the model's variables.
+    energy : Energy or dict, optional
+        Energy terms for audits (`bondsim.core.energy.Energy`), or their mapping form
+        ``{"stored": {name: energy}, "supplied": {name: power}, "dissipated": {name: power}}``.
     name : str, optional
+
+    Attributes
+    ----------
+    states, inputs, outputs, algebraic : Symbols
+        Immutable sequences of sympy symbols (equal to lists of the same symbols).
+    f, g, residuals : sympy.ImmutableMatrix
+        Column vectors.
+    params, dependent : dict (read-only)
+    energy : Energy or None
+    time : sympy.Symbol
+        The time symbol ``t``.
+
+    Raises
+    ------
+    ModelError
+        For a name used twice, a parameter that is also a state or input, an equation that is
+        undefined for every value of its variables (a division by zero), or a bad default.
+    TypeError
+        For arguments of the wrong type.
 
     Examples
     --------
@@ -85,7 +211,26 @@ class System:
     System: 2 states [x, v], 1 input [F], 0 outputs []
       dx/dt = v
       dv/dt = (F - k*x)/m
+    >>> sys.replace(params={"k": 4}).params
+    {k: 4, m: None}
+    >>> sys.name = "other"
+    Traceback (most recent call last):
+    ...
+    dataclasses.FrozenInstanceError: cannot assign to field 'name'
     """
+
+    states: tuple[sympy.Symbol, ...]
+    f: sympy.ImmutableMatrix
+    inputs: tuple[sympy.Symbol, ...]
+    outputs: tuple[sympy.Symbol, ...]
+    g: sympy.ImmutableMatrix
+    params: FrozenDict
+    algebraic: tuple[sympy.Symbol, ...]
+    residuals: sympy.ImmutableMatrix
+    dependent: FrozenDict
+    energy: Energy | None
+    name: str | None
+    time: sympy.Symbol = field(repr=False)
 
     def __init__(
         self,
@@ -98,24 +243,86 @@ class System:
         algebraic: Sequence[Any] | None = None,
         residuals: Sequence[Any] | None = None,
         dependent: Mapping[sympy.Symbol, sympy.Expr] | None = None,
-        energy: Mapping[str, Mapping[str, Any]] | None = None,
+        energy: Energy | Mapping[str, Any] | None = None,
         name: str | None = None,
     ):
-        self.states = _symbols(states, "states")
-        self.inputs = _symbols(inputs, "inputs")
-        self.outputs = _symbols(outputs, "outputs")
-        self.algebraic = _symbols(algebraic, "algebraic variables")
-        self.f = _column(f, len(self.states), "f")
-        self.g = _column(g, len(self.outputs), "g")
-        self.residuals = _column(residuals, len(self.algebraic), "residuals")
-        self.dependent = dict(dependent or {})
-        self.energy = (
-            {kind: dict(terms) for kind, terms in energy.items()} if energy is not None else None
-        )
-        self.name = name
-        self.time = t
+        if name is not None and not isinstance(name, str):
+            raise TypeError(f"name must be a string, got {name!r}")
+        if params is not None and not isinstance(params, Mapping):
+            raise TypeError(f"params must be a mapping of name -> default, got {params!r}")
+        if dependent is not None and not isinstance(dependent, Mapping):
+            raise TypeError(f"dependent must be a mapping of state -> expression, got "
+                            f"{dependent!r}")
+        setattr_ = object.__setattr__
+        setattr_(self, "states", _symbols(states, "states"))
+        setattr_(self, "inputs", _symbols(inputs, "inputs"))
+        setattr_(self, "outputs", _symbols(outputs, "outputs"))
+        setattr_(self, "algebraic", _symbols(algebraic, "algebraic variables"))
+        setattr_(self, "f", _column(f, len(self.states), "f"))
+        setattr_(self, "g", _column(g, len(self.outputs), "g"))
+        setattr_(self, "residuals", _column(residuals, len(self.algebraic), "residuals"))
+        setattr_(self, "dependent", FrozenDict(
+            {(sympy.Symbol(x) if isinstance(x, str) else x): as_expression(h)
+             for x, h in (dependent or {}).items()}))
+        setattr_(self, "energy", Energy.coerce(energy))
+        setattr_(self, "name", name)
+        setattr_(self, "time", t)
         self._check_names()
-        self.params = self._collect_params(params or {})
+        self._check_defined()
+        setattr_(self, "params", FrozenDict(self._collect_params(params or {})))
+
+    def replace(self, **changes: Any) -> System:
+        """A new, validated System with some fields changed.
+
+        Parameters
+        ----------
+        **changes
+            Any of the constructor's arguments (`states`, `f`, `inputs`, `outputs`, `g`,
+            `params`, `algebraic`, `residuals`, `dependent`, `energy`, `name`). `params` updates
+            the defaults of the parameters it names (by name or symbol) and keeps the others;
+            the other fields replace the old value.
+
+        Returns
+        -------
+        System
+
+        Raises
+        ------
+        TypeError
+            For a keyword that is not a field.
+        ModelError
+            For a parameter that is not in the model (when the equations stay the same), or
+            anything the constructor refuses.
+
+        Examples
+        --------
+        >>> x, k = sympy.symbols("x k")
+        >>> sys = System([x], [-k * x], params={"k": 1})
+        >>> sys.replace(params={"k": 3}).params
+        {k: 3}
+        >>> sys.replace(f=[-k * x**3], name="cubic").f
+        Matrix([[-k*x**3]])
+        """
+        fields_ = ("states", "f", "inputs", "outputs", "g", "params", "algebraic", "residuals",
+                   "dependent", "energy", "name")
+        unknown = sorted(set(changes) - set(fields_))
+        if unknown:
+            raise TypeError(f"System.replace() got unknown field(s) {', '.join(unknown)}; "
+                            f"fields: {', '.join(fields_)}")
+        values = {name: getattr(self, name) for name in fields_}
+        if "params" in changes:
+            given = changes.pop("params") or {}
+            if not isinstance(given, Mapping):
+                raise TypeError(f"params must be a mapping of name -> default, got {given!r}")
+            equations_change = {"f", "g", "residuals", "dependent"} & set(changes)
+            if equations_change:
+                keyed = {sympy.Symbol(k) if isinstance(k, str) else k: v
+                         for k, v in given.items()}
+            else:
+                keyed = resolve_values(given, list(self.params), "parameter")
+            values["params"] = dict(self.params) | keyed
+        values |= changes
+        return System(**values)
 
     def _check_names(self) -> None:
         seen: dict[str, str] = {}
@@ -126,23 +333,44 @@ class System:
             ("output", self.outputs),
         ):
             for s in symbols:
+                if s == self.time:
+                    raise ModelError(f"{role} {s.name!r}: 't' is time; rename the {role}")
                 if s.name in seen:
                     raise ModelError(f"name {s.name!r} is used twice: {seen[s.name]} and {role}")
                 seen[s.name] = role
+
+    def _check_defined(self) -> None:
+        """Refuse equations undefined for every value (a division by a zero constant)."""
+        undefined = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
+        rows = [(f"{derivative_symbol(x).name}", e) for x, e in zip(self.states, self.f)]
+        rows += [(f"output {y.name}", e) for y, e in zip(self.outputs, self.g)]
+        rows += [(f"residual of {z.name}", e) for z, e in zip(self.algebraic, self.residuals)]
+        for what, expr in rows:
+            if expr.has(*undefined):
+                raise ModelError(
+                    f"{what} = {sympy.sstr(expr)} is undefined for every value of its "
+                    "variables (a division by zero: a zero parameter, modulus, compliance or "
+                    "inertance?)"
+                )
 
     def _collect_params(self, given: Mapping[Any, Any]) -> dict[sympy.Symbol, Any]:
         taken = set(self.states) | set(self.inputs) | set(self.algebraic) | {self.time}
         params: dict[sympy.Symbol, Any] = {}
         for key, value in given.items():
-            symbol = sympy.Symbol(key) if isinstance(key, str) else key
+            if isinstance(key, str):
+                symbol = sympy.Symbol(key)
+            elif isinstance(key, sympy.Symbol):
+                symbol = key
+            else:
+                raise TypeError(f"parameter keys must be names or symbols, got {key!r}")
             if symbol in taken:
                 raise ModelError(f"{symbol} is a parameter and also a state, input or variable")
-            params[symbol] = value
+            params[symbol] = _check_default(symbol, value)
         free = set()
         for matrix in (self.f, self.g, self.residuals):
             free |= matrix.free_symbols
         for expr in self.dependent.values():
-            free |= sympy.sympify(expr).free_symbols
+            free |= expr.free_symbols
         for symbol in sorted(free - taken - set(params), key=lambda s: s.name):
             params[symbol] = None
         return params
@@ -183,24 +411,6 @@ class System:
             for x, h in self.dependent.items():
                 lines.append(f"    {x.name} = {sympy.sstr(h)}")
         return "\n".join(lines)
-
-    def to_hamiltonian(self) -> System:
-        """This Lagrangian model in canonical coordinates ``[q..., p_q...]``, ``p = dT/dq_dot``.
-
-        Needs a System from `bondsim.lagrangian` (it carries its kinetic energy); see
-        `bondsim.lagrange.to_hamiltonian`.
-
-        Examples
-        --------
-        >>> import bondsim as bs
-        >>> x, m, k = sympy.symbols("x m k")
-        >>> sys = bs.lagrangian([x], T=m * sympy.Symbol("x_dot")**2 / 2, V=k * x**2 / 2)
-        >>> sys.to_hamiltonian().f.T
-        Matrix([[p_x/m, -k*x]])
-        """
-        from ..lagrange.hamilton import to_hamiltonian  # the canonical change of state
-
-        return to_hamiltonian(self)
 
     def linearize(
         self,
@@ -268,48 +478,22 @@ class System:
             params=self.params,
         )
 
-    def simulate(self, t: Any, x0: Any = None, inputs: Any = None, params: Any = None,
-                 method: str | None = None, rtol: float = 1e-6, atol: float = 1e-9,
-                 max_step: float = float("inf"), events: Any = None, z0: Any = None,
-                 backend: str = "python"):
-        """Integrate the model over time.
+    def simulate(self, t: Any, **kwargs: Any):
+        """Integrate the model over time; see `bondsim.simulate.run.simulate`.
 
         Parameters
         ----------
-        t : float, (t0, t_end) or array
-            End time, span (1001 evenly spaced outputs), or the output times.
-        x0 : mapping or sequence, optional
-            Initial states by name, symbol or position; missing ones are zero.
-        inputs : mapping, optional
-            Input name -> number, callable ``u(t)``, signal (`bondsim.signals`) or signal text
-            such as ``"step(1, t0=1)"``; missing inputs are zero.
-        params : mapping, optional
-            Parameter values, overriding the defaults.
-        method : str, optional
-            ``RK45``, ``RK23``, ``DOP853``, ``Radau``, ``BDF``, ``LSODA`` (scipy; the default
-            for ODEs), ``CVODE`` or ``IDA`` (SUNDIALS, the ``[dae]`` extra; IDA is the default
-            for models with algebraic variables). With any method but IDA, the algebraic
-            variables are solved from the residuals by Newton's method at every evaluation
-            (the model must be index 1, as `reduce` leaves it).
-        rtol, atol, max_step : float
-        events : list of `bondsim.Event`, optional
-            Zero crossings that stop the run or reset states.
-        z0 : mapping or sequence, optional
-            Initial guess of the algebraic variables (IDA makes them consistent; Newton
-            starts from it).
-        backend : {"python", "numba"}
-            Generated Python code (default), or the same compiled by numba (``[fast]``).
+        t : float or array
+            A number ``T``: the interval [0, T] on the default output grid; an array: exactly
+            those output times.
+        **kwargs
+            ``x0``, ``inputs``, ``params``, ``options`` (`SolverOptions`) or ``method``,
+            ``rtol``, ``atol``, ``max_step``, ``events``, ``z0``, ``backend``: the keywords of
+            `bondsim.simulate.run.simulate`.
 
         Returns
         -------
         SimResult
-
-        Raises
-        ------
-        ModelError
-            For unknown names, missing parameter values or a method the model cannot use.
-        SimulationError
-            When the solver fails.
 
         Examples
         --------
@@ -318,11 +502,7 @@ class System:
         >>> round(float(res["x"][-1]), 5)  # exp(-2)
         0.13534
         """
-        from ..simulate.run import simulate
-
-        return simulate(self, t, x0=x0, inputs=inputs, params=params, method=method,
-                        rtol=rtol, atol=atol, max_step=max_step, events=events, z0=z0,
-                        backend=backend)
+        return _backend("simulate.run").simulate(self, t, **kwargs)
 
     def _eliminate_algebraic(self, A, B, C, D, point, z0):
         z = self.algebraic
@@ -438,18 +618,20 @@ class System:
         >>> System([x], [F - k * x], inputs=[F]).equilibrium(u0={"F": 2})
         {x: 2/k}
         """
-        from ..analysis.equilibrium import equilibrium
-
+        equilibrium = _backend("analysis.equilibrium").equilibrium
         return equilibrium(self, u0=u0, guess=guess, params=params)
 
     def _repr_latex_(self) -> str:
-        from ..io.latex import to_latex  # lazily: Jupyter shows the equations as LaTeX
+        latex = _backend("io.latex").to_latex(self, environment="aligned")
+        return f"$${latex}$$"
 
-        return f"$${to_latex(self, environment='aligned')}$$"
 
-
+@dataclass(frozen=True, eq=False, init=False)
 class LinearSystem:
     """``dx/dt = A x + B u``, ``y = C x + D u``, symbolic (sympy) or numeric (numpy).
+
+    An immutable value like `System`: its matrices are `sympy.ImmutableMatrix` or read-only
+    numpy arrays, and assigning an attribute raises `AttributeError`.
 
     Parameters
     ----------
@@ -469,6 +651,15 @@ class LinearSystem:
     array([[ 0.,  1.],
            [-4.,  0.]])
     """
+
+    A: Any
+    B: Any
+    C: Any
+    D: Any
+    states: tuple[sympy.Symbol, ...]
+    inputs: tuple[sympy.Symbol, ...]
+    outputs: tuple[sympy.Symbol, ...]
+    params: FrozenDict
 
     def __init__(
         self,
@@ -491,27 +682,33 @@ class LinearSystem:
                 if np.size(raw) else sympy.zeros(*M.shape)
                 for M, raw in zip(matrices, given)
             ]
-        self.A, self.B, self.C, self.D = matrices
+        matrices = [_frozen_matrix(M) for M in matrices]
+        setattr_ = object.__setattr__
+        for name, M in zip("ABCD", matrices):
+            setattr_(self, name, M)
         n, m, p = self.A.shape[0], self.B.shape[1], self.C.shape[0]
         expected = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
         for (name, shape), M in zip(expected.items(), matrices):
             if tuple(M.shape) != shape:
                 raise ModelError(f"{name} has shape {tuple(M.shape)}, expected {shape}")
-        self.states = _symbols(states, "states") or [sympy.Symbol(f"x{i}") for i in range(n)]
-        self.inputs = _symbols(inputs, "inputs") or [sympy.Symbol(f"u{i}") for i in range(m)]
-        self.outputs = _symbols(outputs, "outputs") or [sympy.Symbol(f"y{i}") for i in range(p)]
-        for names, size, what in (
-            (self.states, n, "states"), (self.inputs, m, "inputs"), (self.outputs, p, "outputs")
-        ):
+        for attr, given_names, size, prefix in (("states", states, n, "x"),
+                                                ("inputs", inputs, m, "u"),
+                                                ("outputs", outputs, p, "y")):
+            names = _symbols(given_names, attr) or Symbols(
+                sympy.Symbol(f"{prefix}{i}") for i in range(size))
             if len(names) != size:
-                raise ModelError(f"{len(names)} names given for {size} {what}")
-        self.params = {
+                raise ModelError(f"{len(names)} names given for {size} {attr}")
+            setattr_(self, attr, names)
+        if params is not None and not isinstance(params, Mapping):
+            raise TypeError(f"params must be a mapping of name -> default, got {params!r}")
+        values = {
             (sympy.Symbol(k) if isinstance(k, str) else k): v for k, v in (params or {}).items()
         }
         if symbolic:
             free = set().union(*(M.free_symbols for M in matrices))
-            for s in sorted(free - set(self.params), key=lambda s: s.name):
-                self.params[s] = None
+            for s in sorted(free - set(values), key=lambda s: s.name):
+                values[s] = None
+        setattr_(self, "params", FrozenDict(values))
 
     @staticmethod
     def _as_matrix(M: Any):
@@ -603,12 +800,7 @@ class LinearSystem:
         >>> LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]).to_control().poles()
         array([-1.+0.j])
         """
-        try:
-            import control
-        except ImportError:  # pragma: no cover - depends on the environment
-            raise ModelError(
-                "to_control needs python-control: pip install 'bondsim[control]'"
-            ) from None
+        control = optional_import("control", "control", "to_control")
         num = self.numeric(params)
         return control.ss(
             num.A, num.B, num.C, num.D,
@@ -627,9 +819,7 @@ class LinearSystem:
         >>> LinearSystem([[-2.0]], [[1.0]], [[1.0]], [[0.0]]).poles()
         array([-2.+0.j])
         """
-        from ..analysis.poles import poles
-
-        return poles(self, params)
+        return _backend("analysis.poles").poles(self, params)
 
     def zeros(self, params: Mapping[Any, Any] | None = None):
         """Invariant zeros; see `bondsim.analysis.zeros`.
@@ -639,9 +829,7 @@ class LinearSystem:
         >>> LinearSystem([[-2.0]], [[1.0]], [[1.0]], [[1.0]]).zeros()  # (s + 3)/(s + 2)
         array([-3.+0.j])
         """
-        from ..analysis.poles import zeros
-
-        return zeros(self, params)
+        return _backend("analysis.poles").zeros(self, params)
 
     def dcgain(self, params: Mapping[Any, Any] | None = None):
         """Steady-state gain G(0); see `bondsim.analysis.dcgain`.
@@ -651,9 +839,7 @@ class LinearSystem:
         >>> LinearSystem([[-2.0]], [[1.0]], [[4.0]], [[0.0]]).dcgain()
         array([[2.]])
         """
-        from ..analysis.poles import dcgain
-
-        return dcgain(self, params)
+        return _backend("analysis.poles").dcgain(self, params)
 
     def transfer_function(self, params: Mapping[Any, Any] | None = None) -> sympy.Matrix:
         """C (sI - A)^-1 B + D in the symbol s; see `bondsim.analysis.transfer_function`.
@@ -664,9 +850,7 @@ class LinearSystem:
         >>> LinearSystem(*(sympy.Matrix([[e]]) for e in (-a, 1, 1, 0))).transfer_function()
         Matrix([[1/(a + s)]])
         """
-        from ..analysis.transfer import transfer_function
-
-        return transfer_function(self, params)
+        return _backend("analysis.transfer").transfer_function(self, params)
 
     def minimal(self, params: Mapping[Any, Any] | None = None, tol: float | None = None):
         """A minimal realization; see `bondsim.analysis.minimal`.
@@ -676,9 +860,7 @@ class LinearSystem:
         >>> LinearSystem(-np.eye(2), [[1.0], [0.0]], [[1.0, 1.0]], [[0.0]]).minimal().A
         array([[-1.]])
         """
-        from ..analysis.realization import minimal
-
-        return minimal(self, params, tol)
+        return _backend("analysis.realization").minimal(self, params, tol)
 
     def controllable(self, params: Mapping[Any, Any] | None = None,
                      tol: float | None = None) -> bool:
@@ -689,9 +871,7 @@ class LinearSystem:
         >>> LinearSystem(-np.eye(2), [[1.0], [0.0]], [[1.0, 1.0]], [[0.0]]).controllable()
         False
         """
-        from ..analysis.realization import controllable
-
-        return controllable(self, params, tol)
+        return _backend("analysis.realization").controllable(self, params, tol)
 
     def observable(self, params: Mapping[Any, Any] | None = None,
                    tol: float | None = None) -> bool:
@@ -702,9 +882,7 @@ class LinearSystem:
         >>> LinearSystem(-np.eye(2), [[1.0], [0.0]], [[1.0, 1.0]], [[0.0]]).observable()
         False
         """
-        from ..analysis.realization import observable
-
-        return observable(self, params, tol)
+        return _backend("analysis.realization").observable(self, params, tol)
 
     def step_response(self, t: Any, t0: float = 0.0, amplitude: float = 1.0,
                       input: Any = None, params: Mapping[Any, Any] | None = None):
@@ -716,9 +894,8 @@ class LinearSystem:
         >>> np.allclose(y, 1 - np.exp(-t))
         True
         """
-        from ..analysis.responses import step_response
-
-        return step_response(self, t, t0=t0, amplitude=amplitude, input=input, params=params)
+        response = _backend("analysis.responses").step_response
+        return response(self, t, t0=t0, amplitude=amplitude, input=input, params=params)
 
     def impulse_response(self, t: Any, t0: float = 0.0, input: Any = None,
                          params: Mapping[Any, Any] | None = None):
@@ -730,9 +907,8 @@ class LinearSystem:
         >>> np.allclose(y, np.exp(-t))
         True
         """
-        from ..analysis.responses import impulse_response
-
-        return impulse_response(self, t, t0=t0, input=input, params=params)
+        response = _backend("analysis.responses").impulse_response
+        return response(self, t, t0=t0, input=input, params=params)
 
     def initial_response(self, t: Any, x0: Any, params: Mapping[Any, Any] | None = None):
         """Exact free response from x0; see `bondsim.analysis.initial_response`.
@@ -744,9 +920,7 @@ class LinearSystem:
         >>> np.allclose(y, 2 * np.exp(-t))
         True
         """
-        from ..analysis.responses import initial_response
-
-        return initial_response(self, t, x0, params=params)
+        return _backend("analysis.responses").initial_response(self, t, x0, params=params)
 
     def forced_response(self, t: Any, u: Any = 0.0, x0: Any = None,
                         params: Mapping[Any, Any] | None = None):
@@ -760,9 +934,17 @@ class LinearSystem:
         >>> np.allclose(y, np.array(t) ** 2 / 2)
         True
         """
-        from ..analysis.responses import forced_response
+        response = _backend("analysis.responses").forced_response
+        return response(self, t, u, x0=x0, params=params)
 
-        return forced_response(self, t, u, x0=x0, params=params)
+
+def _frozen_matrix(M: Any) -> Any:
+    if isinstance(M, sympy.MatrixBase):
+        return M if isinstance(M, sympy.ImmutableDenseMatrix | sympy.ImmutableSparseMatrix) \
+            else M.as_immutable()
+    array = np.array(M, dtype=float)
+    array.flags.writeable = False
+    return array
 
 
 def _has_symbols(M: Any) -> bool:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -148,7 +147,7 @@ class Model:
 
 
 def _with_defaults(system: System, values: Mapping[str, Any]) -> System:
-    """`system` with its parameter defaults replaced by `values` (a shallow copy)."""
+    """`system` with its parameter defaults replaced by `values` (a new System)."""
     if not values:
         return system
     from ..core.expressions import parse_expression
@@ -159,9 +158,6 @@ def _with_defaults(system: System, values: Mapping[str, Any]) -> System:
         used = ", ".join(by_name) or "none"
         raise ModelError(f"parameter(s) {', '.join(unknown)} not used by the model "
                          f"(its parameters: {used})")
-    copied = copy.copy(system)
-    copied.params = dict(system.params)
-    for name, value in values.items():
-        copied.params[by_name[name]] = (parse_expression(value) if isinstance(value, str)
-                                        else value)
-    return copied
+    return system.replace(params={
+        by_name[name]: parse_expression(value) if isinstance(value, str) else value
+        for name, value in values.items()})

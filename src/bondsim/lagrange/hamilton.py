@@ -192,8 +192,8 @@ class HamiltonianModel:
         energy = self.lagrangian_model.energy
         return {
             "stored": {"H": stored},
-            "supplied": {k: e.xreplace(at) for k, e in energy["supplied"].items()},
-            "dissipated": {k: e.xreplace(at) for k, e in energy["dissipated"].items()},
+            "supplied": {k: e.xreplace(at) for k, e in energy.supplied.items()},
+            "dissipated": {k: e.xreplace(at) for k, e in energy.dissipated.items()},
         }
 
     def port_hamiltonian(self) -> PortHamiltonian:
@@ -269,10 +269,10 @@ def _canonical_system(system: System) -> System:
     terms) in canonical coordinates ``[q..., p_q...]``, by the change of state
     ``p = dT/dq_dot``: ``dp/dt`` follows from the System's own equations by the chain rule, so
     forces, damping and inputs carry over exactly."""
-    stored = (system.energy or {}).get("stored", {})
+    kinetic = system.energy.kinetic if system.energy is not None else None
     n = len(system.states) // 2
     q, v = system.states[:n], system.states[n:]
-    if "T" not in stored or len(system.states) != 2 * n or any(
+    if kinetic is None or len(system.states) != 2 * n or any(
             system.f[i] != v[i] for i in range(n)):
         raise ModelError(
             "to_hamiltonian needs a Lagrangian System: states [q..., q_dot...] with "
@@ -281,19 +281,17 @@ def _canonical_system(system: System) -> System:
     if system.is_dae:
         raise ModelError("to_hamiltonian needs the explicit form; use form='explicit'")
     momenta = [sympy.Symbol(f"p_{x.name}") for x in q]
-    P = sympy.Matrix([stored["T"].diff(x) for x in v])  # linear in q_dot
+    P = sympy.Matrix([kinetic.diff(x) for x in v])  # linear in q_dot
     M = P.jacobian(v)
     velocities = M.LUsolve(sympy.Matrix(momenta) - P.xreplace({x: 0 for x in v}))
     back = {x: sympy.cancel(e) for x, e in zip(v, velocities)}
     f_q = sympy.Matrix(system.f[n:])
     rates = P.jacobian(q) * sympy.Matrix(v) + M * f_q
     f = [back[x] for x in v] + [sympy.cancel(e.xreplace(back)) for e in rates]
-    energy = {kind: {k: sympy.sympify(e).xreplace(back) for k, e in terms.items()}
-              for kind, terms in system.energy.items()}
+    energy = system.energy.map(lambda e: e.xreplace(back))
     return System(states=[*q, *momenta], f=f, inputs=system.inputs, outputs=system.outputs,
                   g=[e.xreplace(back) for e in system.g], params=system.params,
-                  dependent={x: sympy.sympify(h).xreplace(back)
-                             for x, h in system.dependent.items()},
+                  dependent={x: h.xreplace(back) for x, h in system.dependent.items()},
                   energy=energy, name=system.name)
 
 

@@ -23,6 +23,7 @@ from typing import Any
 
 import sympy
 
+from ..core.energy import Energy
 from ..core.errors import ModelError
 from ..core.symbols import t
 from ..core.system import System
@@ -468,9 +469,10 @@ class LagrangianModel:
         return (sympy.Matrix(self.velocities).T * self.momenta)[0] - self.lagrangian
 
     @cached_property
-    def energy(self) -> dict[str, dict[str, sympy.Expr]]:
+    def energy(self) -> Energy:
         """Energy terms for the energy audit: stored ``T`` and ``V`` (or ``h``), supplied power
-        of the generalized forces, dissipated power ``q_dot · dD/dq_dot`` (2D for quadratic D).
+        of the generalized forces, dissipated power ``q_dot · dD/dq_dot`` (2D for quadratic D),
+        and the kinetic and potential energies themselves.
         """
         v = sympy.Matrix(self.velocities)
         T, V = self.kinetic_energy, self.potential_energy
@@ -487,7 +489,8 @@ class LagrangianModel:
         dissipated = {}
         if self.dissipation != 0:
             dissipated["dissipation"] = (v.T * self.damping)[0]
-        return {"stored": stored, "supplied": supplied, "dissipated": dissipated}
+        return Energy(stored=stored, supplied=supplied, dissipated=dissipated, kinetic=T,
+                      potential=V)
 
     def system(self, outputs: Mapping[Any, Any] | None = None, form: str = "auto",
                name: str | None = None) -> System:
@@ -563,7 +566,7 @@ class LagrangianModel:
                 params.setdefault(symbol, None)
         eqset = EquationSet(states=q + v, algebraic=multipliers, equations=equations,
                             inputs=self.inputs, params=params,
-                            outputs=dict(zip(output_names, g)), energy=self.energy)
+                            outputs=dict(zip(output_names, g)), energy=self.energy.terms)
         return reduce(eqset, name=name or self.name)
 
     def _dependent(self) -> dict[sympy.Symbol, sympy.Expr]:

@@ -16,10 +16,10 @@ import numpy as np
 import sympy
 from sympy.printing.pycode import PythonCodePrinter
 
+from ..core.derivatives import jacobian as _jacobian
 from ..core.errors import ModelError, SimulationError
 from ..core.expressions import as_expression
 from ..core.symbols import resolve_values
-from ..core.derivatives import jacobian as _jacobian
 from ..core.system import System
 
 __all__ = ["CompiledSystem", "NewtonODE", "compile_system"]

@@ -165,14 +165,14 @@ class SimResult:
             law could not be integrated symbolically.
         """
         energy = self.system.energy
-        if not energy:
+        if energy is None:
             raise SimulationError(
                 "this model carries no energy terms (bond-graph and Lagrangian models do)"
             )
-        parts = self._terms(energy.get("stored", {}), "stored energy")
+        parts = self._terms(energy.stored, "stored energy")
         stored = parts.sum(axis=0)
-        supplied_power = self._terms(energy.get("supplied", {}), "source power").sum(axis=0)
-        dissipated_power = self._terms(energy.get("dissipated", {}), "dissipation").sum(axis=0)
+        supplied_power = self._terms(energy.supplied, "source power").sum(axis=0)
+        dissipated_power = self._terms(energy.dissipated, "dissipation").sum(axis=0)
         from scipy.integrate import cumulative_simpson
 
         supplied = cumulative_simpson(supplied_power, x=self.t, initial=0.0)
@@ -190,7 +190,7 @@ class SimResult:
     def _terms(self, terms: dict, what: str) -> np.ndarray:
         """Each term along the trajectory (a row each), compiled together once."""
         for name, expr in terms.items():
-            if sympy.sympify(expr).has(sympy.nan):
+            if expr.has(sympy.nan):
                 raise SimulationError(f"the {what} of {name} is not available symbolically")
         if not terms:
             return np.zeros((1, self.t.size))
