@@ -13,7 +13,7 @@ import sympy as sp
 import bondsim as bs
 from bondsim.components import Model
 from bondsim.components import planar as pl
-from bondsim.core import structure
+from bondsim import config
 
 MASS, LENGTH, G = 1.0, 0.5, 9.81
 INERTIA = MASS * LENGTH**2 / 12
@@ -121,7 +121,7 @@ def test_differentiating_the_equations_moves_a_short_chain_as_solving_them(monke
     and, forced, the equations differentiated as they stand."""
     t = np.linspace(0.0, 0.5, 11)
     explicit = make(n).system()
-    monkeypatch.setattr(structure, "_EXPLICIT_UP_TO", 0)
+    monkeypatch.setattr(config, "EXPLICIT_UP_TO", 0)
     differentiated = make(n).system()
     assert len(differentiated.states) == len(explicit.states) == 2 * n
     runs = [s.simulate(t, x0={start: 0.6}, method="LSODA", rtol=1e-9, atol=1e-11)

@@ -89,9 +89,15 @@ def derivative(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr:
         return sympy.Add(*(derivative(a, x) for a in expr.args))
     if expr.is_Mul:
         factors = expr.args
+        holding = [k for k, f in enumerate(factors) if x in f.free_symbols]
+        if len(holding) == 1:
+            k = holding[0]
+            if factors[k] == x:  # a coefficient times x (most terms of a model): read it
+                return sympy.Mul(*factors[:k], *factors[k + 1:])
+            return sympy.Mul(*factors[:k], derivative(factors[k], x), *factors[k + 1:])
         return sympy.Add(*(
-            sympy.Mul(*factors[:k], derivative(f, x), *factors[k + 1:])
-            for k, f in enumerate(factors) if x in f.free_symbols))
+            sympy.Mul(*factors[:k], derivative(factors[k], x), *factors[k + 1:])
+            for k in holding))
     if expr.is_Pow and x not in expr.exp.free_symbols:
         base, exponent = expr.args
         return exponent * base ** (exponent - 1) * derivative(base, x)

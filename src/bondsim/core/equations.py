@@ -7,6 +7,7 @@ from typing import Any
 
 import sympy
 
+from .expressions import as_expression
 from .symbols import derivative_symbol, t
 
 __all__ = ["Equation", "EquationSet"]
@@ -38,8 +39,14 @@ class Equation:
     origin: str
     solve_for: sympy.Symbol | None = None
 
+    def __post_init__(self):
+        # numbers (``Equation(0, ...)``) become sympy values once, here, so that the engine
+        # reads both sides as expressions without converting them at every use
+        self.lhs, self.rhs = as_expression(self.lhs), as_expression(self.rhs)
+
     @property
     def residual(self) -> sympy.Expr:
+        """``lhs - rhs``, zero when the equation holds."""
         return self.lhs - self.rhs
 
     def __str__(self) -> str:

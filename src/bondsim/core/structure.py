@@ -17,8 +17,11 @@ from dataclasses import dataclass, replace
 
 import sympy
 
+from .. import config
+from .derivatives import derivative
 from .equations import Equation, EquationSet
-from .errors import BondsimError, ModelError
+from .expressions import as_expression
+from .errors import BondsimError, SimulationError, StructureError
 from .symbols import derivative_symbol
 from .system import System
 
@@ -89,6 +92,11 @@ class Differentiation:
         constraints solved for their states would grow with the model (a long chain of
         links); the dummy derivatives then include those of the algebraic variables in
         them, and every state determined is kept algebraic.
+    pivots : tuple of (sympy.Symbol, sympy.Expr)
+        The dependent states whose value divides by an expression that changes along a run
+        (no constant or parameter pivot was available for them), with that expression in
+        the final states. The model is wrong where one vanishes: a simulation must check
+        them (`vanishing_pivot`).
     """
 
     constraints: tuple[Equation, ...]
@@ -97,13 +105,14 @@ class Differentiation:
     kept: tuple[sympy.Symbol, ...]
     promoted: tuple[sympy.Symbol, ...]
     as_equations: bool = False
+    pivots: tuple[tuple[sympy.Symbol, sympy.Expr], ...] = ()
 
 
 def _incidence(eqset: EquationSet) -> list[list[sympy.Symbol]]:
     unknowns = set(eqset.unknowns)
     rows = []
     for eq in eqset.equations:
-        free = sympy.sympify(eq.lhs).free_symbols | sympy.sympify(eq.rhs).free_symbols
+        free = eq.lhs.free_symbols | eq.rhs.free_symbols
         rows.append(sorted(free & unknowns, key=lambda s: s.name))
     return rows
 
@@ -180,23 +189,11 @@ def _reference_point(eqset: EquationSet) -> dict:
     return point
 
 
-def _slope(expr: sympy.Expr, v: sympy.Symbol) -> sympy.Expr:
-    """d(expr)/dv, reading the coefficient of the terms linear in `v` directly: sympy's
-    ``diff`` costs about a millisecond even on a small term, and the engine takes one for
-    every equation and unknown of a model (seconds for a thousand components)."""
-    terms = []
-    for term in sympy.Add.make_args(expr):
-        if v in term.free_symbols:
-            coeff, rest = term.as_independent(v, as_Add=False)
-            terms.append(coeff if rest == v else term.diff(v))
-    return sympy.Add(*terms)
-
-
 def _safe(eq: Equation, v: sympy.Symbol, point: dict) -> bool:
     """Whether solving `eq` for `v` divides by something nonzero at `point`."""
     try:
-        slope = _slope(sympy.sympify(eq.lhs), v) - _slope(sympy.sympify(eq.rhs), v)
-        value = sympy.sympify(slope.xreplace(point))
+        slope = derivative(eq.lhs, v) - derivative(eq.rhs, v)
+        value = as_expression(slope.xreplace(point))
         return bool(value.is_number and value.is_finite and value != 0)
     except (TypeError, ValueError, ZeroDivisionError):
         return False
@@ -255,9 +252,9 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
     if rhs == v and v not in lhs.free_symbols:
         return lhs
     residual = lhs - rhs
-    slope = _slope(residual, v)
+    slope = derivative(residual, v)
     if slope == 0:
-        raise ModelError(f"the equation of {origin}, {lhs} = {rhs}, does not determine {v}")
+        raise StructureError(f"the equation of {origin}, {lhs} = {rhs}, does not determine {v}")
     if v not in slope.free_symbols:
         return -residual.xreplace({v: 0}) / slope
     if residual.count(v) == 1:  # one occurrence: an exact inversion, no check needed (the
@@ -270,17 +267,13 @@ def _solve_single(lhs: sympy.Expr, rhs: sympy.Expr, v: sympy.Symbol, origin: str
     return None
 
 
-_EXPLICIT_UP_TO = 8  # additions in a constraint's solution beyond which Pantelides is used
-_SUBSTITUTED_UP_TO = 20  # additions in a value substituted into other equations
-_CRAMER_UP_TO = 6  # unknowns of a linear loop solved by the adjugate when coefficients vary
-_SYMBOLIC_UP_TO = 20_000  # additions in a loop's solution beyond which it stays algebraic
 _TOO_LARGE = object()  # `_solve_linear`: the solution would exceed that
 
 
 def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], origins: str,
                   varying: set = frozenset()):
     """Solve equations linear in `unknowns`; None when they are not linear, `_TOO_LARGE`
-    when the solution would exceed ``_SYMBOLIC_UP_TO`` additions. `varying` are the symbols
+    when the solution would exceed ``config.SYMBOLIC_UP_TO`` additions. `varying` are the symbols
     that change along a run (states, inputs, time)."""
     names = set(unknowns)
     jac = sympy.Matrix([[r.diff(v) for v in unknowns] for r in residuals])
@@ -289,14 +282,14 @@ def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], ori
     zero = {v: 0 for v in unknowns}
     rhs = sympy.Matrix([-r.xreplace(zero) for r in residuals])
     if not _regular_somewhere(jac) and jac.det() == 0:
-        raise ModelError(f"the algebraic loop through {origins} is singular")
-    if varying and len(unknowns) <= _CRAMER_UP_TO and any(
+        raise StructureError(f"the algebraic loop through {origins} is singular")
+    if varying and len(unknowns) <= config.CRAMER_UP_TO and any(
             entry.free_symbols & varying for entry in jac):
         # Coefficients that change along the motion (cos(phi)): LU would divide by pivots
         # that vanish somewhere the loop is regular. adj(J) b / det(J) divides by the
         # determinant alone, which vanishes only where the loop is truly singular.
         det = jac.det(method="berkowitz")
-        if _additions_exceed(det, _SYMBOLIC_UP_TO // len(unknowns)):
+        if _additions_exceed(det, config.SYMBOLIC_UP_TO // len(unknowns)):
             return _TOO_LARGE  # each unknown's numerator is as large as det times the rest
         return [_tidy(s / det) for s in jac.adjugate(method="berkowitz") * rhs]
     return [_tidy(s) for s in jac.LUsolve(rhs)]
@@ -371,12 +364,12 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
     coefficient that vanishes at some configuration. Returns (solutions, algebraic variables,
     residuals): when the small system is nonlinear its unknowns are kept as algebraic
     variables and everything else is expressed through them; when more than
-    ``_CRAMER_UP_TO`` equations must be torn, or the solution would hold more than
-    ``_SYMBOLIC_UP_TO`` additions, every unknown of the loop is kept algebraic.
+    ``config.CRAMER_UP_TO`` equations must be torn, or the solution would hold more than
+    ``config.SYMBOLIC_UP_TO`` additions, every unknown of the loop is kept algebraic.
     """
     import networkx as nx
 
-    sides = [(sympy.sympify(eq.lhs).xreplace(known), sympy.sympify(eq.rhs).xreplace(known))
+    sides = [(eq.lhs.xreplace(known), eq.rhs.xreplace(known))
              for eq in eqs]
     index = {v: i for i, v in enumerate(unknowns)}
     dependencies = nx.DiGraph()
@@ -391,8 +384,8 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
     moving = varying | set(unknowns)
     tears = sorted(set(tears) | {
         i for i, (lhs, rhs) in enumerate(sides)
-        if _slope(lhs - rhs, unknowns[i]).free_symbols & moving})
-    if len(tears) > _CRAMER_UP_TO:
+        if derivative(lhs - rhs, unknowns[i]).free_symbols & moving})
+    if len(tears) > config.CRAMER_UP_TO:
         # A large loop (the joint forces and accelerations of a long chain of links): its
         # symbolic solution grows combinatorially with the links. Its unknowns stay
         # algebraic, each equation its own residual, for Newton (one step: it is linear in
@@ -416,7 +409,7 @@ def _solve_loop(eqs: list[Equation], unknowns: list[sympy.Symbol], known: dict,
         return local, torn, residuals
     solved = dict(zip(torn, values))
     solution = {v: _tidy(e.xreplace(solved)) for v, e in local.items()} | solved
-    if _additions_exceed(sympy.Add(*solution.values()), _SYMBOLIC_UP_TO):
+    if _additions_exceed(sympy.Add(*solution.values()), config.SYMBOLIC_UP_TO):
         return unsolved  # as for large loops
     return solution, [], []
 
@@ -442,7 +435,7 @@ def _solve_blocks(eqset: EquationSet, structure: Structure, blocks=None,
         eqs = [eqset.equations[i] for i in block.equations]
         if not block.is_loop:
             eq, v = eqs[0], block.unknowns[0]
-            lhs, rhs = sympy.sympify(eq.lhs).xreplace(solution), sympy.sympify(eq.rhs)
+            lhs, rhs = eq.lhs.xreplace(solution), eq.rhs
             value = _solve_single(lhs, rhs.xreplace(solution), v, eq.origin)
             if value is None:
                 algebraic.append(v)
@@ -486,7 +479,7 @@ def _constraints(eqset: EquationSet, structure: Structure):
 
 
 def _substitute_energy(energy: dict, values: dict) -> dict:
-    return {kind: {name: sympy.sympify(e).xreplace(values) for name, e in terms.items()}
+    return {kind: {name: as_expression(e).xreplace(values) for name, e in terms.items()}
             for kind, terms in energy.items()}
 
 
@@ -502,15 +495,15 @@ def _energy(eqset: EquationSet, solution: dict, f: list) -> dict:
     inputs, position = set(eqset.inputs), {x: k for k, x in enumerate(eqset.states)}
     for terms in eqset.energy.values():
         for expr in terms.values():
-            for d in [d for d in sympy.sympify(expr).free_symbols
+            for d in [d for d in as_expression(expr).free_symbols
                       if d in wanted and d not in values]:
-                h = sympy.sympify(solution.get(wanted[d], sympy.nan))
+                h = as_expression(solution.get(wanted[d], sympy.nan))
                 free = h.free_symbols
                 if free & inputs or h.has(sympy.nan):
                     values[d] = sympy.nan
                     continue
-                values[d] = _slope(h, eqset.time) + sum(
-                    (_slope(h, x) * rates[derivative_symbol(x)]
+                values[d] = derivative(h, eqset.time) + sum(
+                    (derivative(h, x) * rates[derivative_symbol(x)]
                      for x in sorted(free & position.keys(), key=position.__getitem__)),
                     sympy.S.Zero)
     return _substitute_energy(eqset.energy, values)
@@ -534,22 +527,22 @@ def _rate(expr: sympy.Expr, eqset: EquationSet, inputs: list, what: str,
     def unknown(z: sympy.Symbol) -> bool:
         return z in algebraic and z not in before
 
-    rate = _slope(expr, eqset.time)
+    rate = derivative(expr, eqset.time)
     for v in sorted(expr.free_symbols, key=lambda s: s.name):
         if v == eqset.time or v in eqset.params:
             continue
         if v in states or v in promoted or unknown(derivative_symbol(v)):
-            rate += _slope(expr, v) * derivative_symbol(v)
+            rate += derivative(expr, v) * derivative_symbol(v)
         elif v in eqset.inputs:
             u_dot = sympy.Symbol(f"{v.name}_dot")
             if u_dot not in inputs:
                 warnings.warn(f"{what} depends on the input {v}; its derivative enters as the "
                               f"input {u_dot}", stacklevel=5)
                 inputs.append(u_dot)
-            rate += _slope(expr, v) * u_dot
+            rate += derivative(expr, v) * u_dot
         elif unknown(v):
             promoted.append(v)
-            rate += _slope(expr, v) * derivative_symbol(v)
+            rate += derivative(expr, v) * derivative_symbol(v)
     return rate
 
 
@@ -576,15 +569,15 @@ def _ranks(eqset: EquationSet) -> tuple[dict, dict]:
     return {x: k for k, x in enumerate(eqset.states)}, avoid
 
 
-def _no_state_left(g: sympy.Expr, eqset: EquationSet) -> ModelError:
+def _no_state_left(g: sympy.Expr, eqset: EquationSet) -> StructureError:
     forced = sorted(x.name for x in g.free_symbols & set(eqset.always_states))
     why = (f"; {', '.join(forced)} must stay states (always), so relax one of them"
            if forced else "")
-    return ModelError(f"no state left to eliminate for the constraint {g} = 0{why}")
+    return StructureError(f"no state left to eliminate for the constraint {g} = 0{why}")
 
 
-def _contradiction(eq: Equation, g: sympy.Expr) -> ModelError:
-    return ModelError(
+def _contradiction(eq: Equation, g: sympy.Expr) -> StructureError:
+    return StructureError(
         f"the equations of {eq.origin} over-determine the model: {g} = 0 must hold whatever "
         "the states are (conflicting sources or constraints)"
     )
@@ -595,14 +588,21 @@ def _solve_sequentially(constraints, eqset: EquationSet, bounded: bool = True):
     earlier solutions substituted (so chains such as s1 = s2, s2 = s0 find a state for
     each); constraints that become identities are redundant and dropped.
 
-    Returns (solved, rest): state -> value, and the (equation, constraint) pairs linear in
-    no free state (the loop closure of a linkage), with every solution substituted; or None
-    when `bounded` and a value would hold more than ``_EXPLICIT_UP_TO`` additions (the
+    Each constraint is solved for the candidate with the best pivot (`_pivot_tier`): a
+    constant, then a parameter expression, and a pivot in the states (``l*cos(phi)``, which
+    vanishes at some configuration) only when no other candidate is linear.
+
+    Returns (solved, rest, pivots): state -> value; the (equation, constraint) pairs linear
+    in no free state (the loop closure of a linkage), with every solution substituted; and
+    state -> the pivot its value divides by, for the pivots that vary along a run. None
+    when `bounded` and a value would hold more than ``config.EXPLICIT_UP_TO`` additions (the
     coordinates of a long chain of links, each a sum over the joints above it).
     """
     solved: dict = {}
+    pivots: dict = {}
     users: dict = {}  # symbol -> the solved states whose value holds it (may be stale)
     ranks = _ranks(eqset)
+    varying = _varying(eqset)
     pending = list(constraints)
     while pending:
         rest = []
@@ -615,33 +615,73 @@ def _solve_sequentially(constraints, eqset: EquationSet, bounded: bool = True):
                 if not g.free_symbols & set(eqset.states):
                     raise _contradiction(eq, g)
                 raise _no_state_left(g, eqset)  # every state involved must stay one
-            for x in candidates:
-                slope = _slope(g, x)
-                if slope != 0 and x not in slope.free_symbols:
-                    value = -g.xreplace({x: 0}) / slope
-                    if bounded and _additions_exceed(value, _EXPLICIT_UP_TO):
-                        return None
-                    for k in users.pop(x, ()):  # only the values that hold x change
-                        solved[k] = solved[k].xreplace({x: value})
-                        for s in value.free_symbols:
-                            users.setdefault(s, set()).add(k)
-                    solved[x] = value
-                    for s in value.free_symbols:
-                        users.setdefault(s, set()).add(x)
-                    break
-            else:
+            choice = _best_pivot(g, candidates, eqset, varying)
+            if choice is None:
                 rest.append((eq, g))
+                continue
+            x, slope = choice
+            value = -g.xreplace({x: 0}) / slope
+            if bounded and _additions_exceed(value, config.EXPLICIT_UP_TO):
+                return None
+            if slope.free_symbols & varying:
+                pivots[x] = slope
+            for k in users.pop(x, ()):  # only the values that hold x change
+                solved[k] = solved[k].xreplace({x: value})
+                for s in value.free_symbols:
+                    users.setdefault(s, set()).add(k)
+            solved[x] = value
+            for s in value.free_symbols:
+                users.setdefault(s, set()).add(x)
         if len(rest) == len(pending):  # no progress: what is left is nonlinear
             break
         pending = rest
     rest = [(eq, sympy.expand(g.xreplace(solved))) for eq, g in pending]
-    return {x: _tidy(v) for x, v in solved.items()}, [(eq, g) for eq, g in rest if g != 0]
+    pivots = {x: p.xreplace(solved) for x, p in pivots.items()}
+    return ({x: _tidy(v) for x, v in solved.items()}, [(eq, g) for eq, g in rest if g != 0],
+            pivots)
+
+
+def _varying(eqset: EquationSet) -> set:
+    """The symbols that change along a run: states, algebraic variables, inputs, time."""
+    return {*eqset.states, *eqset.algebraic, *eqset.inputs, eqset.time}
+
+
+def _pivot_tier(slope: sympy.Expr, varying: set) -> int:
+    """How safe dividing by `slope` is: 0 for a number, 1 for an expression of parameters
+    (fixed for a run), 2 for one that changes along a run and may vanish there."""
+    if slope.is_number:
+        return 0
+    return 2 if slope.free_symbols & varying else 1
+
+
+def _best_pivot(g: sympy.Expr, candidates: list, eqset: EquationSet, varying: set):
+    """The candidate state to solve the constraint `g` for, with its pivot ``dg/dx``; None
+    when `g` is linear in none of them.
+
+    Safety comes first (as Modelica tools prefer states whose constraint Jacobian entries
+    are constant): a pivot that changes along the run only when nothing else is possible.
+    Among safe pivots, the state selection's order of the candidates (states to avoid
+    first, the preferred last) decides, and a number beats a parameter expression."""
+    keep, avoid = set(eqset.prefer_states), set(eqset.prefer_dependent)
+    best, best_key = None, None
+    for k, x in enumerate(candidates):
+        slope = derivative(g, x)
+        if slope == 0 or x in slope.free_symbols:
+            continue
+        tier = _pivot_tier(slope, varying)
+        group = 0 if x in avoid else 2 if x in keep else 1
+        key = (tier == 2, group, tier, k)
+        if best_key is None or key < best_key:
+            best, best_key = (x, slope), key
+            if tier == 0 and group == 0:
+                break  # nothing is better
+    return best
 
 
 def _choose_states(constraints, eqset: EquationSet, taken) -> list[sympy.Symbol]:
     """A distinct state for every constraint, each the first of its candidates that a
     complete matching allows (a greedy choice can leave a later constraint without one)."""
-    states, ranks = set(eqset.states), _ranks(eqset)
+    states, ranks, varying = set(eqset.states), _ranks(eqset), _varying(eqset)
     _, avoid = ranks
     rows = []
     for eq, g in constraints:
@@ -651,9 +691,9 @@ def _choose_states(constraints, eqset: EquationSet, taken) -> list[sympy.Symbol]
         if not rows[-1]:
             raise _no_state_left(g, eqset)
 
-    def explicit(g, x):
-        slope = _slope(g, x)
-        return slope != 0 and not slope.free_symbols & states
+    def explicit(g, x):  # a pivot that cannot vanish along the run
+        slope = derivative(g, x)
+        return slope != 0 and not slope.free_symbols & varying
 
     # in tiers, so that a later constraint cannot push an earlier one onto a worse state:
     # states to avoid that the constraint gives explicitly, then any such state, then any
@@ -683,7 +723,7 @@ def _solve_jointly(exprs: list, chosen: list):
     Only small polynomial systems are handed to ``sympy.solve``: on the trigonometric
     closure of a linkage it can run for minutes, and it rarely finds a single branch.
     """
-    if len(chosen) > 3 or not all(sympy.sympify(g).is_polynomial(*chosen) for g in exprs):
+    if len(chosen) > 3 or not all(as_expression(g).is_polynomial(*chosen) for g in exprs):
         return None
     try:
         solutions = sympy.solve(exprs, chosen, dict=True)
@@ -705,17 +745,17 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     promoted to a state, so the equation that fixed it becomes a constraint for the next
     round. Further rounds (in `reduce`) handle the constraints the differentiated ones
     impose in turn (index 3 of mechanical constraints). When the constraints or their
-    solutions would hold more than ``_EXPLICIT_UP_TO`` additions, the round differentiates
+    solutions would hold more than ``config.EXPLICIT_UP_TO`` additions, the round differentiates
     the equations as they stand instead (`_differentiate`).
     """
     constraints, reached = _constraints(eqset, structure)
-    if any(_additions_exceed(g, _EXPLICIT_UP_TO) for _, g in constraints) or (
+    if any(_additions_exceed(g, config.EXPLICIT_UP_TO) for _, g in constraints) or (
             (explicit := _solve_sequentially(constraints, eqset)) is None):
         differentiated = _differentiate(eqset, structure, constraints, reached)
         if differentiated is not None:
             return differentiated
         explicit = _solve_sequentially(constraints, eqset, bounded=False)
-    dependent, rest = explicit
+    dependent, rest, pivots = explicit
     held = _choose_states(rest, eqset, dependent)  # kept algebraic, fixed by their constraint
     values = _solve_jointly([g for _, g in rest], held) if rest else None
     if values is not None:
@@ -730,8 +770,8 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
     inputs = list(eqset.inputs)
     dropped = set(structure.unmatched_equations)
     equations = [
-        Equation(sympy.sympify(eq.lhs).xreplace(dependent),
-                 sympy.sympify(eq.rhs).xreplace(dependent), eq.origin, eq.solve_for)
+        Equation(eq.lhs.xreplace(dependent),
+                 eq.rhs.xreplace(dependent), eq.origin, eq.solve_for)
         for i, eq in enumerate(eqset.equations) if i not in dropped
     ]
     algebraic = list(eqset.algebraic) + list(rates.values()) + held
@@ -752,13 +792,16 @@ def _eliminate_constrained_states(eqset: EquationSet, structure: Structure):
         algebraic=[z for z in algebraic if z not in promoted],
         equations=equations,
         inputs=inputs,
-        outputs={y: sympy.sympify(e).xreplace(dependent) for y, e in eqset.outputs.items()},
+        outputs={y: as_expression(e).xreplace(dependent) for y, e in eqset.outputs.items()},
         energy=_substitute_energy(eqset.energy, dependent),
         prefer_dependent=[x for x in eqset.prefer_dependent if x not in gone],
         prefer_states=[x for x in eqset.prefer_states if x not in gone],
     )
+    if values is not None:
+        pivots = {x: p.xreplace(solved) for x, p in pivots.items()}
     record = Differentiation(tuple(eq for eq, _ in constraints), tuple(chosen),
-                             tuple(rates.values()), tuple(held), tuple(promoted))
+                             tuple(rates.values()), tuple(held), tuple(promoted),
+                             pivots=tuple(pivots.items()))
     return reduced, dependent, record
 
 
@@ -781,7 +824,7 @@ def _differentiate(eqset: EquationSet, structure: Structure, constraints, reache
         v = matched.get(i)
         if v is not None and rows[i] == [v]:
             eq = eqset.equations[i]
-            value = _solve_single(sympy.sympify(eq.lhs), sympy.sympify(eq.rhs), v, eq.origin)
+            value = _solve_single(eq.lhs, eq.rhs, v, eq.origin)
             if value is not None:
                 simple[v] = value
     # an unknown whose derivative is an unknown already was differentiated in an earlier
@@ -790,7 +833,7 @@ def _differentiate(eqset: EquationSet, structure: Structure, constraints, reache
     done = {z for z in current if derivative_symbol(z) in current}
     differentiated = [i for i in sorted(reached)
                       if i not in matched or (matched[i] not in simple and matched[i] not in done)]
-    residuals = {i: sympy.sympify(eqset.equations[i].residual).xreplace(simple)
+    residuals = {i: eqset.equations[i].residual.xreplace(simple)
                  for i in differentiated}
     unknowns = set().union(*(r.free_symbols for r in residuals.values())) & set(
         eqset.unknowns)
@@ -881,6 +924,7 @@ def reduce_structure(eqset: EquationSet, structure: Structure | None = None,
         For an over-determined (contradictory) or under-determined model.
     """
     dependent: dict = {}
+    first = len(rounds) if rounds is not None else 0
     # each round removes a state, and may promote an algebraic variable to one
     for _ in range(2 * (len(eqset.states) + len(eqset.algebraic)) + 1):
         structure = structure or analyze(eqset)
@@ -893,9 +937,15 @@ def reduce_structure(eqset: EquationSet, structure: Structure | None = None,
         dependent = {x: h.xreplace(new) for x, h in dependent.items()} | new
         dependent |= {x: x for x in record.kept}  # resolved by `assemble`
     else:  # pragma: no cover
-        raise ModelError("constraint elimination did not converge")
+        raise StructureError("constraint elimination did not converge")
     if structure.unmatched_unknowns:
-        raise ModelError(_underdetermined(eqset, structure))
+        raise StructureError(_underdetermined(eqset, structure))
+    if rounds is not None:
+        # a round's pivots are in its own states, which later rounds may make dependent
+        for k in range(first, len(rounds)):
+            if rounds[k].pivots:
+                rounds[k] = replace(rounds[k], pivots=tuple(
+                    (x, p.xreplace(dependent)) for x, p in rounds[k].pivots))
     return eqset, structure, dependent
 
 
@@ -943,21 +993,21 @@ def assemble(eqset: EquationSet, structure: Structure, dependent: dict,
     """The `System` of an equation set already reduced by `reduce_structure`: blocks solved
     in causal order, loops linear in their unknowns solved symbolically, the rest kept as
     algebraic variables with residuals. When index reduction differentiated equations as
-    they stand (`rounds`), values larger than ``_SUBSTITUTED_UP_TO`` additions that other
+    they stand (`rounds`), values larger than ``config.SUBSTITUTED_UP_TO`` additions that other
     equations use stay algebraic too, so that no expression holds a whole chain of links."""
-    limit = _SUBSTITUTED_UP_TO if any(r.as_equations for r in rounds) else None
+    limit = config.SUBSTITUTED_UP_TO if any(r.as_equations for r in rounds) else None
     solution, algebraic, residuals = _solve_blocks(eqset, structure, limit=limit)
     # states kept algebraic by index reduction that the blocks solved explicitly are
     # dependent states; the others stay algebraic variables
-    dependent = {x: value for x, value in ((x, sympy.sympify(h).xreplace(solution))
+    dependent = {x: value for x, value in ((x, as_expression(h).xreplace(solution))
                                            for x, h in dependent.items()) if value != x}
     f = [solution.get(derivative_symbol(x), derivative_symbol(x)) for x in eqset.states]
-    g = [sympy.sympify(expr).xreplace(solution) for expr in eqset.outputs.values()]
+    g = [as_expression(expr).xreplace(solution) for expr in eqset.outputs.values()]
     energy = _energy(eqset, solution, f)
     allowed = set(eqset.states) | set(eqset.inputs) | set(eqset.params) | {eqset.time}
     allowed |= set(algebraic)
     for what, exprs in (("state equations", f), ("outputs", g), ("residuals", residuals)):
-        stray = set().union(*(sympy.sympify(e).free_symbols for e in exprs)) - allowed
+        stray = set().union(*(as_expression(e).free_symbols for e in exprs)) - allowed
         if stray:
             raise BondsimError(
                 f"internal error: {what} contain unresolved variables "
@@ -972,7 +1022,7 @@ def assemble(eqset: EquationSet, structure: Structure, dependent: dict,
             taken.add(public)
     if renamed:
         f, g, residuals, algebraic = (
-            [sympy.sympify(e).xreplace(renamed) for e in exprs]
+            [as_expression(e).xreplace(renamed) for e in exprs]
             for exprs in (f, g, residuals, algebraic)
         )
         dependent = {x: h.xreplace(renamed) for x, h in dependent.items()}
