@@ -113,3 +113,55 @@ def test_the_library_double_pendulum_swings_past_horizontal_conserving_energy(re
     kinetic += INERTIA / 2 * (res["j1_w"]**2 + (res["j1_w"] + res["j2_w"])**2)
     e = kinetic + MASS * G * (res["b1_y"] + res["b2_y"])
     assert np.ptp(e) <= 1e-7 * np.abs(e).max()
+
+
+# --- the crane crab swinging beyond 90 degrees -----------------------------------------------
+
+CRANE_PARAMS = {"m_c": 5.0, "m_l": 2.0, "J1": 0.04, "J2": 0.03, "r1": 0.1, "r2": 0.08,
+                "g": 9.81}
+
+
+def crane_equations():
+    """The crane of examples/crane_equations.py: the swing angle theta enters the loop of
+    accelerations and rope tensions through cos(theta) and sin(theta)."""
+    return bs.EquationModel("""
+        J1*alpha1 = tau1 - r1*F1
+        r1*alpha1 = der(v)
+        m_c*der(v) = F1 + F2*sin(theta)
+        J2*alpha2 = tau2 + r2*F2
+        r2*alpha2 = der(w)
+        m_l*(der(v)*sin(theta) + der(w) - l*omega**2) = m_l*g*cos(theta) - F2
+        m_l*(der(v)*cos(theta) + l*der(omega) + 2*w*omega) = -m_l*g*sin(theta)
+        der(x) = v
+        der(l) = w
+        der(theta) = omega
+    """, variables=["F1", "F2", "alpha1", "alpha2"], inputs=["tau1", "tau2"],
+        params=CRANE_PARAMS)
+
+
+def lagrangian_crane():
+    x, l, th, xd, ld, thd = sp.symbols("x l theta x_dot l_dot theta_dot")
+    m_c, m_l, J1, J2, r1, r2, g, tau1, tau2 = sp.symbols("m_c m_l J1 J2 r1 r2 g tau1 tau2")
+    load = (x + l * sp.sin(th), -l * sp.cos(th))
+    v2 = sum((c.diff(x) * xd + c.diff(th) * thd + c.diff(l) * ld)**2 for c in load)
+    T_ = m_c * xd**2 / 2 + J1 * (xd / r1)**2 / 2 + J2 * (ld / r2)**2 / 2 + m_l * v2 / 2
+    return bs.lagrangian([x, l, th], T=T_, V=m_l * g * load[1],
+                         forces={x: tau1 / r1, l: tau2 / r2}, inputs=["tau1", "tau2"],
+                         params=CRANE_PARAMS)
+
+
+def test_the_crane_load_swinging_beyond_90_degrees_moves_as_lagrange():
+    """Started at 2 rad (above the horizontal) with the hoist torque a little under the
+    holding torque, the load swings down through the horizontal and across while the rope
+    pays out."""
+    hoist = -0.9 * CRANE_PARAMS["r2"] * CRANE_PARAMS["m_l"] * CRANE_PARAMS["g"]
+    inputs = {"tau1": 0.0, "tau2": hoist}
+    ours = crane_equations().system().simulate(
+        T, x0={"theta": 2.0, "l": 1.0, "v": 0.3, "omega": 1.0}, inputs=inputs, rtol=1e-10,
+        atol=1e-12)
+    theirs = lagrangian_crane().simulate(
+        T, x0={"theta": 2.0, "l": 1.0, "x_dot": 0.3, "theta_dot": 1.0}, inputs=inputs,
+        rtol=1e-10, atol=1e-12)
+    assert ours["theta"].max() > 2.05 and ours["theta"].min() < -1.3
+    for name in ("x", "l", "theta"):
+        np.testing.assert_allclose(ours[name], theirs[name], atol=1e-6)

@@ -12,7 +12,8 @@ on small polynomial constraints.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Sequence
+import weakref
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import sympy
@@ -25,8 +26,8 @@ from .errors import BondsimError, SimulationError, StructureError
 from .symbols import derivative_symbol
 from .system import System
 
-__all__ = ["Block", "Differentiation", "Structure", "analyze", "assemble", "reduce",
-           "reduce_structure"]
+__all__ = ["Block", "Differentiation", "Structure", "analyze", "assemble", "check_pivots",
+           "reduce", "reduce_structure", "state_pivots"]
 
 
 @dataclass(frozen=True)
@@ -1027,8 +1028,140 @@ def assemble(eqset: EquationSet, structure: Structure, dependent: dict,
         )
         dependent = {x: h.xreplace(renamed) for x, h in dependent.items()}
         energy = _substitute_energy(energy, renamed)
-    return System(
+    system = System(
         states=eqset.states, f=f, inputs=eqset.inputs, outputs=list(eqset.outputs), g=g,
         params=eqset.params, algebraic=algebraic, residuals=residuals, dependent=dependent,
         energy=energy or None, name=name,
     )
+    pivots = tuple((x, as_expression(p).xreplace(solution).xreplace(renamed))
+                   for record in rounds for x, p in record.pivots)
+    if pivots:
+        _PIVOTS[system] = pivots
+    return system
+
+
+# System -> the state pivots its reduction divides by; weakly keyed, so nothing is stored in
+# the (immutable) System and nothing outlives it
+_PIVOTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def state_pivots(system: System) -> tuple[tuple[sympy.Symbol, sympy.Expr], ...]:
+    """The expressions in the states that the state selection of `system` divides by.
+
+    The engine solves each constraint among the states for a state whose pivot is a number
+    or a parameter expression whenever one exists. When none does, the dependent state's
+    value divides by an expression of the states (``y`` in ``x*y = 1``), and the model is
+    wrong where it vanishes: a simulation checks these with `check_pivots`.
+
+    Parameters
+    ----------
+    system : System
+        A System made by `reduce` or `assemble`.
+
+    Returns
+    -------
+    tuple of (sympy.Symbol, sympy.Expr)
+        ``(dependent state, pivot)`` pairs; empty when every pivot is constant along a run
+        (and for a System the engine did not make, or one rebuilt by ``replace``).
+
+    Examples
+    --------
+    >>> x, y = sympy.symbols("x y")
+    >>> eqs = [Equation(derivative_symbol(y), -1, "clock"), Equation(x * y, 1, "hyperbola")]
+    >>> sys = reduce(EquationSet([y, x], [], eqs))
+    >>> state_pivots(sys)
+    ((x, y),)
+    >>> sys.dependent
+    {x: 1/y}
+    """
+    return _PIVOTS.get(system, ())
+
+
+def check_pivots(system: System, t, values: Mapping, params: Mapping | None = None,
+                 pivots: Sequence | None = None) -> None:
+    """Stop a run whose state selection divides by a pivot that vanished along it.
+
+    A pivot vanishes at an output time where it is zero, or between two output times where
+    it changes sign (the time given is then the linear interpolation of the crossing).
+
+    Parameters
+    ----------
+    system : System
+    t : array_like
+        The output times, increasing.
+    values : mapping
+        Name (str) or symbol -> array over `t` of every state, input and algebraic variable
+        a pivot holds (a simulation result's ``res[name]``).
+    params : mapping, optional
+        Parameter name or symbol -> numeric value; the System's defaults otherwise.
+    pivots : sequence of (sympy.Symbol, sympy.Expr), optional
+        The pivots to check; ``state_pivots(system)`` by default.
+
+    Raises
+    ------
+    SimulationError
+        Naming the pivot, the dependent state solved with it and the time it vanished.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x, y = sympy.symbols("x y")
+    >>> eqs = [Equation(derivative_symbol(y), -1, "clock"), Equation(x * y, 1, "hyperbola")]
+    >>> sys = reduce(EquationSet([y, x], [], eqs))
+    >>> times = np.linspace(0, 2, 5)
+    >>> check_pivots(sys, times, {"y": 2.5 - times})  # y stays positive: nothing to say
+    >>> try:
+    ...     check_pivots(sys, times, {"y": 1.5 - times})
+    ... except SimulationError as error:
+    ...     print(str(error).split(":")[0])
+    the state selection divides by y (to compute the dependent state x), which vanished at t = 1.5
+    """
+    import numpy as np  # lazily: keeps `import bondsim` light
+
+    pivots = state_pivots(system) if pivots is None else tuple(pivots)
+    if not pivots:
+        return
+    times = np.asarray(t, dtype=float)
+    named = {(k if isinstance(k, str) else k.name): v for k, v in values.items()}
+    numbers = {p: v for p, v in system.params.items() if v is not None}
+    for key, v in (params or {}).items():
+        numbers[sympy.Symbol(key) if isinstance(key, str) else key] = v
+    for x, pivot in pivots:
+        expr = as_expression(pivot).xreplace({p: as_expression(v) for p, v in numbers.items()})
+        arrays = {}
+        for s in expr.free_symbols:
+            if s == system.time:
+                arrays[s] = times
+            elif s.name in named:
+                arrays[s] = np.broadcast_to(np.asarray(named[s.name], dtype=float),
+                                            times.shape)
+            else:
+                raise TypeError(f"check_pivots: no values for {s.name}, which the pivot "
+                                f"{pivot} of {x} holds; pass it in `values`")
+        names = sorted(arrays, key=lambda s: s.name)
+        f = sympy.lambdify(names, expr, "numpy")
+        series = np.broadcast_to(np.asarray(f(*(arrays[s] for s in names)), dtype=float),
+                                 times.shape)
+        when = _vanishing(times, series)
+        if when is not None:
+            raise SimulationError(
+                f"the state selection divides by {pivot} (to compute the dependent state "
+                f"{x}), which vanished at t = {when:.6g}: the model is singular there; "
+                "no state with a constant pivot exists for this constraint, so write it in "
+                "coordinates that stay independent, or give another state priority "
+                "(state_select)")
+
+
+def _vanishing(times, series):
+    """The first time `series` is zero or changes sign, or None."""
+    import numpy as np
+
+    zero = np.flatnonzero(series == 0)
+    crossing = np.flatnonzero(np.sign(series[:-1]) * np.sign(series[1:]) < 0)
+    first = min([*zero[:1], *crossing[:1]], default=None)
+    if first is None:
+        return None
+    if series[first] == 0:
+        return float(times[first])
+    a, b = series[first], series[first + 1]
+    return float(times[first] + (times[first + 1] - times[first]) * a / (a - b))
