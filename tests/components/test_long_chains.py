@@ -11,9 +11,9 @@ import pytest
 import sympy as sp
 
 import bondsim as bs
+from bondsim import config
 from bondsim.components import Model
 from bondsim.components import planar as pl
-from bondsim import config
 
 MASS, LENGTH, G = 1.0, 0.5, 9.81
 INERTIA = MASS * LENGTH**2 / 12

@@ -21,8 +21,8 @@ import sympy
 from .. import config
 from .derivatives import derivative
 from .equations import Equation, EquationSet
-from .expressions import as_expression
 from .errors import BondsimError, SimulationError, StructureError
+from .expressions import as_expression
 from .symbols import derivative_symbol
 from .system import System
 
