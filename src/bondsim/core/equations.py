@@ -19,8 +19,8 @@ class Equation:
 
     Parameters
     ----------
-    lhs, rhs : sympy.Expr
-        The two sides.
+    lhs, rhs : sympy.Expr or number
+        The two sides (numbers become sympy numbers).
     origin : str
         What the equation comes from (an element, a junction, a line), for reports and errors.
     solve_for : sympy.Symbol, optional
@@ -91,6 +91,19 @@ class EquationSet:
     energy : dict
         For energy audits: ``{"stored": {name: energy}, "supplied": {name: power},
         "dissipated": {name: power}}``, expressions in any of the variables.
+    time : sympy.Symbol
+        The time variable (``bondsim.core.symbols.t``).
+
+    Examples
+    --------
+    A mass on a spring, ``m*der(v) = -k*x``, ``der(x) = v``:
+
+    >>> x, v, m, k = sympy.symbols("x v m k")
+    >>> eqs = [Equation(m * derivative_symbol(v), -k * x, "mass"),
+    ...        Equation(derivative_symbol(x), v, "kinematics")]
+    >>> eqset = EquationSet([x, v], [], eqs, params={m: 1.0, k: 4.0})
+    >>> eqset.unknowns
+    [dx/dt, dv/dt]
     """
 
     states: list[sympy.Symbol]
@@ -114,4 +127,5 @@ class EquationSet:
 
     @property
     def unknowns(self) -> list[sympy.Symbol]:
+        """The state derivatives, then the algebraic variables: what the equations fix."""
         return [derivative_symbol(x) for x in self.states] + list(self.algebraic)

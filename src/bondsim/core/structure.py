@@ -32,21 +32,36 @@ __all__ = ["Block", "Differentiation", "Structure", "analyze", "assemble", "chec
 
 @dataclass(frozen=True)
 class Block:
-    """Equations solved together, in causal order; more than one equation is a loop."""
+    """Equations solved together, in causal order; more than one equation is a loop.
+
+    Parameters
+    ----------
+    equations : tuple of int
+        Indices of the equations in the `EquationSet`.
+    unknowns : tuple of sympy.Symbol
+        The unknowns they are solved for, one an equation (the matching), in the same order.
+
+    Examples
+    --------
+    >>> a, b = sympy.symbols("a b")
+    >>> Block((0, 1), (a, b)).is_loop, Block((2,), (a,)).is_loop
+    (True, False)
+    """
 
     equations: tuple[int, ...]
     unknowns: tuple[sympy.Symbol, ...]
 
     @property
     def is_loop(self) -> bool:
+        """Whether the block is an algebraic loop (more than one equation)."""
         return len(self.equations) > 1
 
 
 @dataclass(frozen=True)
 class Structure:
-    """The result of `analyze`.
+    """The result of `analyze`: the matching of equations to unknowns and the causal order.
 
-    Attributes
+    Parameters
     ----------
     matching : dict
         Equation index -> the unknown it is solved for.
@@ -55,7 +70,18 @@ class Structure:
     unmatched_unknowns : tuple of sympy.Symbol
         Unknowns no equation determines.
     blocks : tuple of Block
-        The matched equations in causal order.
+        The matched equations in causal order (block-lower-triangular, by Tarjan's strongly
+        connected components).
+
+    Examples
+    --------
+    >>> x, a = sympy.symbols("x a")
+    >>> s = analyze(EquationSet([x], [a], [Equation(a, -x, "law"),
+    ...                                    Equation(derivative_symbol(x), a, "rate")]))
+    >>> s.matching, s.unmatched_equations, s.unmatched_unknowns
+    ({0: a, 1: dx/dt}, (), ())
+    >>> [b.equations for b in s.blocks], s.loops
+    ([(0,), (1,)], [])
     """
 
     matching: dict
@@ -65,6 +91,7 @@ class Structure:
 
     @property
     def loops(self) -> list[Block]:
+        """The blocks that are algebraic loops, in causal order."""
         return [b for b in self.blocks if b.is_loop]
 
 
@@ -72,7 +99,9 @@ class Structure:
 class Differentiation:
     """One round of index reduction: constraints among the states, differentiated.
 
-    Attributes
+    `reduce_structure` appends one to its `rounds` for every round.
+
+    Parameters
     ----------
     constraints : tuple of Equation
         The equations left over once the states are known.
@@ -96,8 +125,21 @@ class Differentiation:
     pivots : tuple of (sympy.Symbol, sympy.Expr)
         The dependent states whose value divides by an expression that changes along a run
         (no constant or parameter pivot was available for them), with that expression in
-        the final states. The model is wrong where one vanishes: a simulation must check
-        them (`vanishing_pivot`).
+        the final states. The model is wrong where one vanishes: a simulation checks them
+        (`check_pivots`).
+
+    Examples
+    --------
+    Two capacitors sharing the flow u and tied to one voltage, ``x/k = y/m``: the later
+    state is eliminated.
+
+    >>> x, y, f, u, k, m = sympy.symbols("x y f u k m")
+    >>> eqs = [Equation(derivative_symbol(x), f, "C1"),
+    ...        Equation(derivative_symbol(y), u - f, "C2"), Equation(x / k, y / m, "junction")]
+    >>> rounds = []
+    >>> _ = reduce_structure(EquationSet([x, y], [f], eqs, inputs=[u]), rounds=rounds)
+    >>> rounds[0].states, rounds[0].dummy_derivatives, rounds[0].pivots
+    ((y,), (dy/dt,), ())
     """
 
     constraints: tuple[Equation, ...]
@@ -222,13 +264,20 @@ def _blt(rows, var_of_eq: dict, eq_of_var: dict) -> tuple[Block, ...]:
 def analyze(eqset: EquationSet) -> Structure:
     """Match equations to unknowns and order them in blocks (no symbolic solving).
 
+    The matching takes the front end's hints (``Equation.solve_for``) first, then solves
+    an equation for an unknown whose coefficient is nonzero at rest where it can, and
+    otherwise for any unknown it holds (augmenting paths). The blocks are the strongly
+    connected components of the matched equations in causal order (Tarjan).
+
     Parameters
     ----------
     eqset : EquationSet
+        The equations and the roles of their variables.
 
     Returns
     -------
     Structure
+        The matching, what is left over on either side, and the blocks.
 
     Examples
     --------
@@ -904,9 +953,15 @@ def reduce_structure(eqset: EquationSet, structure: Structure | None = None,
     """Index reduction alone: the equation set and structure with every constraint among the
     states handled, and the dependent states found.
 
+    Each round solves the constraints left over by the matching for the states with the
+    safest pivots (a number, then a parameter expression, one that changes along the run
+    only when nothing else is possible; see `Differentiation.pivots`) and differentiates
+    them (Pantelides, with dummy derivatives), until the matching is perfect.
+
     Parameters
     ----------
     eqset : EquationSet
+        The equations and the roles of their variables.
     structure : Structure, optional
         ``analyze(eqset)`` when the caller has it.
     rounds : list, optional
@@ -921,8 +976,24 @@ def reduce_structure(eqset: EquationSet, structure: Structure | None = None,
 
     Raises
     ------
-    ModelError
-        For an over-determined (contradictory) or under-determined model.
+    StructureError
+        For an over-determined (contradictory) or under-determined model, naming the
+        equations and unknowns involved.
+
+    Examples
+    --------
+    A rod turning by ``phi`` drives a slider, ``vx = l*cos(phi)*w``: the slider's velocity
+    is eliminated (pivot 1), not the rod's rate (pivot ``l*cos(phi)``, zero when horizontal).
+
+    >>> phi, w, vx, F, tau, m, J, l = sympy.symbols("phi w vx F tau m J l")
+    >>> d = derivative_symbol
+    >>> eqs = [Equation(d(phi), w, "rate"), Equation(m * d(vx), F, "slider"),
+    ...        Equation(J * d(w), -l * sympy.cos(phi) * F + tau, "rod"),
+    ...        Equation(vx, l * sympy.cos(phi) * w, "tip")]
+    >>> eqset = EquationSet([phi, vx, w], [F], eqs, inputs=[tau])
+    >>> reduced, structure, dependent = reduce_structure(eqset)
+    >>> reduced.states, dependent
+    ([phi, w], {vx: l*w*cos(phi)})
     """
     dependent: dict = {}
     first = len(rounds) if rounds is not None else 0
@@ -961,6 +1032,7 @@ def reduce(eqset: EquationSet, name: str | None = None,
     Parameters
     ----------
     eqset : EquationSet
+        The equations and the roles of their variables.
     name : str, optional
         Name of the resulting System.
     structure : Structure, optional
@@ -972,9 +1044,9 @@ def reduce(eqset: EquationSet, name: str | None = None,
 
     Raises
     ------
-    ModelError
-        When the equations are structurally singular, naming the unknowns left undetermined
-        and where they come from.
+    StructureError
+        When the equations are structurally singular, over- or under-determined, naming the
+        equations and the unknowns left undetermined and where they come from.
 
     Examples
     --------
@@ -991,11 +1063,41 @@ def reduce(eqset: EquationSet, name: str | None = None,
 
 def assemble(eqset: EquationSet, structure: Structure, dependent: dict,
              name: str | None = None, rounds: Sequence[Differentiation] = ()) -> System:
-    """The `System` of an equation set already reduced by `reduce_structure`: blocks solved
-    in causal order, loops linear in their unknowns solved symbolically, the rest kept as
-    algebraic variables with residuals. When index reduction differentiated equations as
-    they stand (`rounds`), values larger than ``config.SUBSTITUTED_UP_TO`` additions that other
-    equations use stay algebraic too, so that no expression holds a whole chain of links."""
+    """The `System` of an equation set already reduced by `reduce_structure`.
+
+    Blocks are solved in causal order, loops linear in their unknowns symbolically, and the
+    rest is kept as algebraic variables with residuals. When index reduction differentiated
+    equations as they stand (`rounds`), values larger than ``config.SUBSTITUTED_UP_TO``
+    additions that other equations use stay algebraic too, so that no expression holds a
+    whole chain of links. The state pivots of the rounds are recorded for `state_pivots`.
+
+    Parameters
+    ----------
+    eqset, structure, dependent
+        What `reduce_structure` returns.
+    name : str, optional
+        Name of the System.
+    rounds : sequence of Differentiation, optional
+        The rounds `reduce_structure` recorded.
+
+    Returns
+    -------
+    System
+
+    Raises
+    ------
+    StructureError
+        For a singular algebraic loop, naming its equations.
+
+    Examples
+    --------
+    >>> x, a, u = sympy.symbols("x a u")
+    >>> eqset = EquationSet([x], [a], [Equation(a, u - x, "law"),
+    ...                                Equation(derivative_symbol(x), a, "rate")], inputs=[u])
+    >>> rounds = []
+    >>> assemble(*reduce_structure(eqset, rounds=rounds), rounds=rounds).f
+    Matrix([[u - x]])
+    """
     limit = config.SUBSTITUTED_UP_TO if any(r.as_equations for r in rounds) else None
     solution, algebraic, residuals = _solve_blocks(eqset, structure, limit=limit)
     # states kept algebraic by index reduction that the blocks solved explicitly are
