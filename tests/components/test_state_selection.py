@@ -13,6 +13,7 @@ import pytest
 import sympy as sp
 
 import bondsim as bs
+from bondsim import config
 from bondsim.components import Model
 from bondsim.components.planar import Body, Fixed, FixedTranslation, Revolute, World
 
@@ -77,7 +78,13 @@ def test_the_raw_double_pendulum_keeps_its_angles_as_states():
                 x, value)
 
 
-def test_the_raw_double_pendulum_swings_past_horizontal_conserving_energy(reference):
+@pytest.mark.parametrize("differentiated", [False, True])
+def test_the_raw_double_pendulum_swings_past_horizontal_conserving_energy(
+        reference, monkeypatch, differentiated):
+    """Reduced by solving the constraints (the default at this size) or by differentiating
+    the equations as they stand (Pantelides, as for long chains)."""
+    if differentiated:
+        monkeypatch.setattr(config, "EXPLICIT_UP_TO", 0)
     res = newton_euler_double_pendulum().system().simulate(T, x0=START, rtol=1e-10,
                                                             atol=1e-12)
     assert res["phi1"].min() < -1.0  # it swings through both horizontals
