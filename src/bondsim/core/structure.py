@@ -7,6 +7,12 @@ explicitly while that stays small, and otherwise the equations are differentiate
 stand (Pantelides, with dummy derivatives). Solving is substitution in causal order with
 ``xreplace``; ``sympy.solve`` is used only on single equations nonlinear in their unknown and
 on small polynomial constraints.
+
+State selection solves each constraint for the state whose pivot cannot vanish during a run
+(a number, then a parameter expression), as Modelica tools prefer states whose constraint
+Jacobian entries are constant. Where only a pivot in the states exists (a Cartesian
+pendulum's ``y``), the System records it (`state_pivots`) and a run is stopped where it
+vanishes (`check_pivots`) rather than continued on a wrong branch.
 """
 
 from __future__ import annotations
