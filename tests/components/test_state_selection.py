@@ -16,6 +16,7 @@ import bondsim as bs
 from bondsim import config
 from bondsim.components import Model
 from bondsim.components.planar import Body, Fixed, FixedTranslation, Revolute, World
+from bondsim.core.structure import state_pivots
 
 MASS, LENGTH, G = 1.0, 0.5, 9.81
 INERTIA = MASS * LENGTH**2 / 12
@@ -71,6 +72,7 @@ def test_the_raw_double_pendulum_keeps_its_angles_as_states():
     """The angle rates are states; the Cartesian rates are dependent, by multiplication only."""
     system = newton_euler_double_pendulum().system()
     assert sorted(s.name for s in system.states) == ["phi1", "phi1_dot", "phi2", "phi2_dot"]
+    assert state_pivots(system) == ()
     states = set(system.states)
     for x, value in system.dependent.items():
         for node in sp.preorder_traversal(value):
@@ -113,6 +115,7 @@ def library_double_pendulum():
 
 def test_the_library_double_pendulum_swings_past_horizontal_conserving_energy(reference):
     system = library_double_pendulum().system()
+    assert state_pivots(system) == ()
     res = system.simulate(T, x0={"j1_phi": 2.0}, params=PARAMS, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(res["j1_phi"], reference["phi1"], atol=1e-6)
     np.testing.assert_allclose(res["j1_phi"] + res["j2_phi"], reference["phi2"], atol=1e-6)
@@ -163,7 +166,9 @@ def test_the_crane_load_swinging_beyond_90_degrees_moves_as_lagrange():
     pays out."""
     hoist = -0.9 * CRANE_PARAMS["r2"] * CRANE_PARAMS["m_l"] * CRANE_PARAMS["g"]
     inputs = {"tau1": 0.0, "tau2": hoist}
-    ours = crane_equations().system().simulate(
+    system = crane_equations().system()
+    assert state_pivots(system) == ()  # no constraint among its states: nothing to choose
+    ours = system.simulate(
         T, x0={"theta": 2.0, "l": 1.0, "v": 0.3, "omega": 1.0}, inputs=inputs, rtol=1e-10,
         atol=1e-12)
     theirs = lagrangian_crane().simulate(

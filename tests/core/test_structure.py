@@ -4,7 +4,7 @@ import pytest
 import sympy as sp
 
 from bondsim.core.equations import Equation, EquationSet
-from bondsim.core.errors import ModelError
+from bondsim.core.errors import StructureError
 from bondsim.core.structure import analyze, reduce
 from bondsim.core.symbols import derivative_symbol as d
 
@@ -69,11 +69,11 @@ def test_constrained_states_are_eliminated():
 
 def test_conflicting_constraint_without_states_is_an_error():
     eqs = [Equation(a, u, "source 1", a), Equation(a, k, "source 2"), Equation(d(x), a, "rate")]
-    with pytest.raises(ModelError, match="source 2"):
+    with pytest.raises(StructureError, match="source 2"):
         reduce(EquationSet([x], [a], eqs, inputs=[u], params={k: None}))
 
 
 def test_undetermined_unknown_is_named():
     eqs = [Equation(d(x), a + b, "rate"), Equation(a, u, "law")]
-    with pytest.raises(ModelError, match="structurally singular.*b"):
+    with pytest.raises(StructureError, match="structurally singular.*b"):
         reduce(EquationSet([x], [a, b], eqs, inputs=[u]))
