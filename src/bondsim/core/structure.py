@@ -332,7 +332,7 @@ def _solve_linear(residuals: list[sympy.Expr], unknowns: list[sympy.Symbol], ori
     when the solution would exceed ``config.SYMBOLIC_UP_TO`` additions. `varying` are the symbols
     that change along a run (states, inputs, time)."""
     names = set(unknowns)
-    jac = sympy.Matrix([[r.diff(v) for v in unknowns] for r in residuals])
+    jac = sympy.Matrix([[derivative(r, v) for v in unknowns] for r in residuals])
     if any(entry.free_symbols & names for entry in jac):
         return None
     zero = {v: 0 for v in unknowns}
