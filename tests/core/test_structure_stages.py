@@ -165,13 +165,17 @@ def test_pantelides_differentiates_the_rod_constraint_twice():
 def test_the_cartesian_pendulum_records_the_pivot_it_cannot_avoid():
     """vy = -vx*x/y divides by y whatever state is chosen (x or y, both vanish somewhere):
     the pivot is recorded, and a run that crosses the horizontal (y = 0) is stopped there."""
-    system = reduce(cartesian_pendulum())
-    ((state, pivot),) = state_pivots(system)
-    assert state == vy and sp.simplify(pivot / y).is_number
+    rounds = []
+    reduced, structure, dependent = reduce_structure(cartesian_pendulum(), rounds=rounds)
+    assert rounds[1].pivots == ((vy, 2 * y),)
+    system = assemble(reduced, structure, dependent, rounds=rounds)
+    assert state_pivots(system) == ((vy, y),)
+    # read from the System itself: a System rebuilt with other defaults keeps the check
+    assert state_pivots(system.replace(params={"L": 2.0})) == ((vy, y),)
     t = np.linspace(0.0, 1.0, 11)
     angle = 0.5 + 1.5 * t  # from 0.5 rad past the horizontal at pi/2 (t = 0.714)
     values = {"x": np.sin(angle), "vx": 1.5 * np.cos(angle), "y": -np.cos(angle)}
-    with pytest.raises(SimulationError, match=r"divides by 2\*y .*dependent state vy.*"
+    with pytest.raises(SimulationError, match=r"divides by y .*dependent state vy.*"
                                               r"vanished at t = 0\.71"):
         check_pivots(system, t, values)
     check_pivots(system, t[:7], {name: v[:7] for name, v in values.items()})  # not yet

@@ -11,14 +11,14 @@ on small polynomial constraints.
 State selection solves each constraint for the state whose pivot cannot vanish during a run
 (a number, then a parameter expression), as Modelica tools prefer states whose constraint
 Jacobian entries are constant. Where only a pivot in the states exists (a Cartesian
-pendulum's ``y``), the System records it (`state_pivots`) and a run is stopped where it
-vanishes (`check_pivots`) rather than continued on a wrong branch.
+pendulum's ``y``), the dependent state divides by it (`state_pivots` finds it in any
+System) and a run is stopped where it vanishes (`check_pivots`) rather than continued on a
+wrong branch.
 """
 
 from __future__ import annotations
 
 import warnings
-import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
@@ -131,8 +131,8 @@ class Differentiation:
     pivots : tuple of (sympy.Symbol, sympy.Expr)
         The dependent states whose value divides by an expression that changes along a run
         (no constant or parameter pivot was available for them), with that expression in
-        the final states. The model is wrong where one vanishes: a simulation checks them
-        (`check_pivots`).
+        the final states. The model is wrong where one vanishes: a simulation checks the
+        divisors of the dependent states (`state_pivots`, `check_pivots`).
 
     Examples
     --------
@@ -1141,48 +1141,49 @@ def assemble(eqset: EquationSet, structure: Structure, dependent: dict,
         params=eqset.params, algebraic=algebraic, residuals=residuals, dependent=dependent,
         energy=energy or None, name=name,
     )
-    pivots = tuple((x, as_expression(p).xreplace(solution).xreplace(renamed))
-                   for record in rounds for x, p in record.pivots)
-    if pivots:
-        _PIVOTS[system] = pivots
     return system
 
 
-# System -> the state pivots its reduction divides by; weakly keyed, so nothing is stored in
-# the (immutable) System and nothing outlives it
-_PIVOTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def state_pivots(system: System) -> tuple[tuple[sympy.Symbol, sympy.Expr], ...]:
-    """The expressions in the states that the state selection of `system` divides by.
+    """The expressions that vary along a run and that the dependent states divide by.
 
     The engine solves each constraint among the states for a state whose pivot is a number
-    or a parameter expression whenever one exists. When none does, the dependent state's
+    or a parameter expression whenever one exists. When none does, a dependent state's
     value divides by an expression of the states (``y`` in ``x*y = 1``), and the model is
-    wrong where it vanishes: a simulation checks these with `check_pivots`.
+    wrong where it vanishes: a simulation checks these with `check_pivots`. They are read
+    from ``system.dependent`` itself, so they hold for any System, one made by
+    ``replace`` included.
 
     Parameters
     ----------
     system : System
-        A System made by `reduce` or `assemble`.
 
     Returns
     -------
     tuple of (sympy.Symbol, sympy.Expr)
-        ``(dependent state, pivot)`` pairs; empty when every pivot is constant along a run
-        (and for a System the engine did not make, or one rebuilt by ``replace``).
+        ``(dependent state, divisor)`` pairs, each divisor a base raised to a negative power
+        in the state's value that holds a state, an input, an algebraic variable or time;
+        empty when every division is by a constant along a run.
 
     Examples
     --------
     >>> x, y = sympy.symbols("x y")
     >>> eqs = [Equation(derivative_symbol(y), -1, "clock"), Equation(x * y, 1, "hyperbola")]
     >>> sys = reduce(EquationSet([y, x], [], eqs))
-    >>> state_pivots(sys)
-    ((x, y),)
     >>> sys.dependent
     {x: 1/y}
+    >>> state_pivots(sys)
+    ((x, y),)
     """
-    return _PIVOTS.get(system, ())
+    varying = {*system.states, *system.inputs, *system.algebraic, system.time}
+    found = []
+    for x, value in system.dependent.items():
+        divisors: dict = {}
+        for node in sympy.preorder_traversal(as_expression(value)):
+            if (node.is_Pow and node.exp.is_negative and node.base.free_symbols & varying):
+                divisors.setdefault(node.base, None)
+        found.extend((x, d) for d in divisors)
+    return tuple(found)
 
 
 def check_pivots(system: System, t, values: Mapping, params: Mapping | None = None,
