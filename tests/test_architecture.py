@@ -398,11 +398,10 @@ def private_name_violations(source: Source) -> list[str]:
                     if alias.asname and alias.name in source.modules and (
                             source.part(alias.name) != source.part(module.name)):
                         foreign[alias.asname] = alias.name
-        for node in ast.walk(module.tree):
-            if (isinstance(node, ast.Attribute) and private(node.attr)
-                    and isinstance(node.value, ast.Name) and node.value.id in foreign):
-                out.append(f"{module.path}:{node.lineno}: reads {foreign[node.value.id]}."
-                           f"{node.attr} (a private name of another part)")
+        out.extend(f"{module.path}:{node.lineno}: reads {foreign[node.value.id]}.{node.attr} "
+                   "(a private name of another part)" for node in ast.walk(module.tree)
+                   if isinstance(node, ast.Attribute) and private(node.attr)
+                   and isinstance(node.value, ast.Name) and node.value.id in foreign)
     return out
 
 
