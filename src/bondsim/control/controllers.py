@@ -8,13 +8,17 @@ controller, so that `optimize_response` can tune them and `interconnect` shares 
 
 from __future__ import annotations
 
+import keyword
+import math
 from collections.abc import Sequence
+from numbers import Real
 from typing import Any
 
 import numpy as np
 import sympy
 
-from ..core.errors import ModelError
+from ..core.errors import ModelError, ParseError
+from ..core.expressions import parse_expression
 from ..core.system import LinearSystem, System
 
 __all__ = ["PID", "PI", "PD", "lead_lag", "transfer_function_system", "state_space", "gain",
@@ -22,16 +26,38 @@ __all__ = ["PID", "PI", "PD", "lead_lag", "transfer_function_system", "state_spa
 
 
 def _value(v: Any, what: str) -> sympy.Expr:
+    """A gain, limit or coefficient: a finite real number, a sympy expression, or text read by
+    the safe expression parser (its names become parameters)."""
     if isinstance(v, str):
-        return sympy.Symbol(v)
-    if isinstance(v, sympy.Basic):
+        try:
+            return parse_expression(v)
+        except ParseError as error:
+            raise ParseError(error.message, column=error.column, source=f"{what} {v!r}"
+                             ) from None
+    if isinstance(v, sympy.Expr):
         return v
-    try:
-        number = float(v)
-    except (TypeError, ValueError):
-        raise ModelError(f"{what} must be a number, a name or a sympy expression, got {v!r}"
-                         ) from None
-    return sympy.Integer(int(number)) if isinstance(v, (int, np.integer)) else sympy.Float(number)
+    if isinstance(v, bool) or not isinstance(v, Real | np.integer | np.floating):
+        raise TypeError(f"{what} must be a real number, a name or expression (str) or a sympy "
+                        f"expression, got {type(v).__name__} {v!r}")
+    if isinstance(v, int | np.integer):
+        return sympy.Integer(int(v))
+    number = float(v)
+    if not math.isfinite(number):
+        raise ModelError(f"{what} must be finite, got {number}")
+    return sympy.Float(number)
+
+
+def _name(v: Any, what: str, optional: bool = False) -> str | None:
+    """A signal or system name: an identifier (it becomes a symbol or a prefix of symbols)."""
+    if v is None and optional:
+        return None
+    if not isinstance(v, str):
+        raise TypeError(f"{what} must be a name (str){' or None' if optional else ''}, "
+                        f"got {type(v).__name__} {v!r}")
+    if not v.isidentifier() or keyword.iskeyword(v):
+        raise ModelError(f"{what} {v!r} is not a valid name: use letters, digits and '_', "
+                         "not starting with a digit")
+    return v
 
 
 def PID(kp: Any, ki: Any = 0, kd: Any = 0, derivative_filter: Any = None, input: str = "e",
@@ -70,7 +96,8 @@ def PID(kp: Any, ki: Any = 0, kd: Any = 0, derivative_filter: Any = None, input:
       u = 52.0*e - 50.0*filter + 1.0*integral
     """
     kp, ki, kd = (_value(v, k) for v, k in ((kp, "kp"), (ki, "ki"), (kd, "kd")))
-    e, u = sympy.Symbol(input), sympy.Symbol(output)
+    e, u = sympy.Symbol(_name(input, "input")), sympy.Symbol(_name(output, "output"))
+    name = _name(name, "name", optional=True)
     states, f, law = [], [], kp * e
     if ki != 0:
         xi = sympy.Symbol("integral")
@@ -138,9 +165,9 @@ def lead_lag(K_c: Any, zero: Any, pole: Any, input: str = "e", output: str = "u"
     Matrix([[(10*s + 10)/(s + 5)]])
     """
     K, z, p = (_value(v, k) for v, k in ((K_c, "K_c"), (zero, "zero"), (pole, "pole")))
-    e, x = sympy.Symbol(input), sympy.Symbol("x")
-    return System([x], [-p * x + e], inputs=[e], outputs=[output],
-                  g=[K * (z - p) * x + K * e], name=name)
+    e, x = sympy.Symbol(_name(input, "input")), sympy.Symbol("x")
+    return System([x], [-p * x + e], inputs=[e], outputs=[_name(output, "output")],
+                  g=[K * (z - p) * x + K * e], name=_name(name, "name", optional=True))
 
 
 def transfer_function_system(num: Any, den: Any = None, input: str = "e", output: str = "u",
@@ -174,13 +201,24 @@ def transfer_function_system(num: Any, den: Any = None, input: str = "e", output
     Matrix([[(s + 3)/(s**2 + 2*s + 5)]])
     """
     s = sympy.Symbol("s")
+    input, output = _name(input, "input"), _name(output, "output")
+    name = _name(name, "name", optional=True)
     if den is None:
-        n_expr, d_expr = sympy.fraction(sympy.together(sympy.sympify(num)))
-        num_c = sympy.Poly(n_expr, s).all_coeffs()
-        den_c = sympy.Poly(d_expr, s).all_coeffs()
+        if not isinstance(num, str | sympy.Expr):
+            raise TypeError("transfer_function_system: give num and den as coefficient "
+                            "sequences, or num alone as an expression in s (str or sympy), got "
+                            f"{type(num).__name__}")
+        expr = _value(num, "transfer function")
+        n_expr, d_expr = sympy.fraction(sympy.together(expr))
+        try:
+            num_c = sympy.Poly(n_expr, s).all_coeffs()
+            den_c = sympy.Poly(d_expr, s).all_coeffs()
+        except sympy.PolynomialError:
+            raise ModelError(f"transfer_function_system: {expr} is not a ratio of polynomials "
+                             "in s") from None
     else:
-        num_c = [_value(c, "coefficient") for c in np.atleast_1d(np.asarray(num, dtype=object))]
-        den_c = [_value(c, "coefficient") for c in np.atleast_1d(np.asarray(den, dtype=object))]
+        num_c = [_value(c, "coefficient") for c in _coefficients(num, "num")]
+        den_c = [_value(c, "coefficient") for c in _coefficients(den, "den")]
     while den_c and den_c[0] == 0:
         den_c = den_c[1:]
     if not den_c:
@@ -199,6 +237,16 @@ def transfer_function_system(num: Any, den: Any = None, input: str = "e", output
         f.append(e - sum(a[n - 1 - i] * xs[i] for i in range(n)))
     y = b[0] * e + sum((b[n - i] - a[n - 1 - i] * b[0]) * xs[i] for i in range(n))
     return System(xs, f, inputs=[e], outputs=[output], g=[y], name=name)
+
+
+def _coefficients(values: Any, what: str) -> list:
+    if isinstance(values, str):
+        return [values]
+    try:
+        return list(np.atleast_1d(np.asarray(values, dtype=object)).ravel())
+    except (TypeError, ValueError):
+        raise TypeError(f"transfer_function_system: {what} must be a sequence of coefficients, "
+                        f"got {type(values).__name__}") from None
 
 
 def state_space(lin: LinearSystem, name: str | None = None) -> System:
@@ -242,8 +290,9 @@ def gain(k: Any, input: str = "e", output: str = "u", name: str | None = None) -
     >>> gain(3, "y", "y_m").g
     Matrix([[3*y]])
     """
+    input, output = _name(input, "input"), _name(output, "output")
     return System([], [], inputs=[input], outputs=[output],
-                  g=[_value(k, "k") * sympy.Symbol(input)], name=name)
+                  g=[_value(k, "k") * sympy.Symbol(input)], name=_name(name, "name", True))
 
 
 def summing_junction(inputs: Sequence[str], output: str = "e", name: str | None = None
@@ -255,13 +304,20 @@ def summing_junction(inputs: Sequence[str], output: str = "e", name: str | None 
     >>> summing_junction(["r", "-y"]).g
     Matrix([[r - y]])
     """
+    if isinstance(inputs, str) or not isinstance(inputs, Sequence):
+        raise TypeError("summing_junction: inputs must be a list of names such as "
+                        f"['r', '-y'], got {type(inputs).__name__} {inputs!r}")
     symbols, total = [], sympy.Integer(0)
     for spec in inputs:
+        if not isinstance(spec, str):
+            raise TypeError(f"summing_junction: each input is a name (str), got {spec!r}")
         sign = -1 if spec.startswith("-") else 1
-        symbol = sympy.Symbol(spec.lstrip("+-"))
+        bare = spec[1:] if spec[:1] in ("+", "-") else spec
+        symbol = sympy.Symbol(_name(bare, "summing_junction input"))
         symbols.append(symbol)
         total += sign * symbol
-    return System([], [], inputs=symbols, outputs=[output], g=[total], name=name)
+    return System([], [], inputs=symbols, outputs=[_name(output, "output")], g=[total],
+                  name=_name(name, "name", optional=True))
 
 
 def saturation(lower: Any, upper: Any, input: str = "u_c", output: str = "u",
@@ -283,6 +339,7 @@ def saturation(lower: Any, upper: Any, input: str = "u_c", output: str = "u",
     lo, hi = _value(lower, "lower"), _value(upper, "upper")
     if lo.is_number and hi.is_number and not lo < hi:
         raise ModelError(f"saturation: lower limit {lo} must be below the upper {hi}")
-    v = sympy.Symbol(input)
+    v = sympy.Symbol(_name(input, "input"))
     law = sympy.Piecewise((lo, v < lo), (hi, v > hi), (v, True))
-    return System([], [], inputs=[v], outputs=[output], g=[law], name=name)
+    return System([], [], inputs=[v], outputs=[_name(output, "output")], g=[law],
+                  name=_name(name, "name", optional=True))

@@ -20,6 +20,7 @@ import sympy
 
 from ..core.equations import Equation, EquationSet
 from ..core.errors import ModelError
+from ..core.expressions import as_expression
 from ..core.structure import reduce
 from ..core.symbols import t
 from ..core.system import LinearSystem, System
@@ -304,7 +305,7 @@ def interconnect(systems: Sequence[System | LinearSystem], connections: Any = No
         f += [close(e, rename) for e in part.system.f]
         algebraic += [part.states[z.name] for z in part.system.algebraic]
         residuals += [close(r, rename) for r in part.system.residuals]
-        dependent |= {rename.get(x, x): close(sympy.sympify(h), rename)
+        dependent |= {rename.get(x, x): close(as_expression(h), rename)
                       for x, h in part.system.dependent.items()}
 
     if outputs is None:
