@@ -22,7 +22,17 @@ def test_bode_plot_lines_are_the_data():
     np.testing.assert_allclose(phase_ax.get_lines()[0].get_ydata(), data.phase_deg)
     assert data.magnitude_db[0] == pytest.approx(0, abs=1e-3)
     assert data.phase_deg[-1] == pytest.approx(-90, abs=1)
-    bode_plot(LAG)  # from a system directly
+    bode_plot(data)
+
+
+@pytest.mark.parametrize("plot, make", [
+    (bode_plot, "bondsim.analysis.bode"), (pole_zero_plot, "bondsim.analysis.pole_zero_map"),
+    (response_plot, "bondsim.analysis.step_response"),
+])
+def test_plots_draw_data_not_systems(plot, make):
+    """viz computes nothing (it imports no back end): a system is a TypeError naming the fix."""
+    with pytest.raises(TypeError, match=f"got LinearSystem; compute it with {make}"):
+        plot(LAG)
 
 
 def test_pole_zero_plot():
@@ -31,7 +41,7 @@ def test_pole_zero_plot():
     poles, zeros = ax.collections[:2]
     np.testing.assert_allclose(np.sort(poles.get_offsets()[:, 0]), [-2, -1])
     np.testing.assert_allclose(zeros.get_offsets()[:, 0], [-1.5])
-    pole_zero_plot(lin)
+    pole_zero_plot(pole_zero_map(lin))
 
 
 def test_mimo_response_plot_labels_each_channel():

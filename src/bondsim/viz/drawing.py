@@ -26,7 +26,7 @@ from os import PathLike
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..core.errors import CausalityError, ModelError
+from ..core.errors import CausalityError, ModelError, optional_import
 
 if TYPE_CHECKING:
     from ..bondgraph.graph import BondGraph
@@ -48,6 +48,14 @@ _MARGIN = 24.0
 _STROKE = 7.0  # half length of a causal stroke
 _BARB = (11.0, 7.0)  # half arrow: back along the bond, out to its side
 _COLORS = {"derivative": "#d62728", "algebraic-loop": "#ff7f0e", "error": "#d62728"}
+# Elements are told apart by their kind, as written in the bond-list syntax, so that drawing
+# needs the bond graph's data only, not the bond-graph package.
+_SENSORS = frozenset({"De", "Df", "Dq", "Dp"})
+_SOURCES = frozenset({"Se", "Sf", "MSe", "MSf"})
+
+
+def _is_sensor(element: Any) -> bool:
+    return element.kind in _SENSORS
 
 
 @dataclass(frozen=True)
@@ -157,6 +165,11 @@ class Drawing:
 # -- layout -----------------------------------------------------------------------------------
 
 
+def _check_graph(graph: Any, what: str) -> None:
+    if not all(hasattr(graph, a) for a in ("elements", "bonds", "assign_causality")):
+        raise TypeError(f"{what} needs a BondGraph, got {type(graph).__name__}")
+
+
 def _label(element: Any) -> str:
     return element.label
 
@@ -166,11 +179,9 @@ def _size(label: str) -> tuple[float, float]:
 
 
 def _edges(graph: BondGraph) -> list[tuple[str, str]]:
-    from ..bondgraph.elements import Sensor
-
     edges = [(b.tail, b.head) for b in graph.bonds]
     edges += [(s.at, s.name) for s in graph.elements.values()
-              if isinstance(s, Sensor) and s.at in graph.elements]
+              if _is_sensor(s) and s.at in graph.elements]
     return edges
 
 
@@ -196,6 +207,7 @@ def layout(graph: BondGraph, engine: str = "auto") -> dict[str, Point]:
     >>> pos["F"][0] < pos["v"][0] < pos["m"][0] == pos["k"][0]
     True
     """
+    _check_graph(graph, "layout")
     if engine not in ENGINES:
         raise ModelError(f"unknown layout engine {engine!r}; choose one of {', '.join(ENGINES)}")
     if engine == "dot" or (engine == "auto" and shutil.which("dot")):
@@ -205,8 +217,6 @@ def layout(graph: BondGraph, engine: str = "auto") -> dict[str, Point]:
 
 def _layered_layout(graph: BondGraph) -> dict[str, Point]:
     import networkx as nx
-
-    from ..bondgraph.elements import Source
 
     undirected = nx.Graph()
     undirected.add_nodes_from(graph.elements)
@@ -218,7 +228,7 @@ def _layered_layout(graph: BondGraph) -> dict[str, Point]:
     pieces = sorted(nx.connected_components(undirected), key=lambda p: min(order[n] for n in p))
     for piece in pieces:
         names = sorted(piece, key=order.get)
-        sources = [n for n in names if isinstance(graph.elements[n], Source)]
+        sources = [n for n in names if graph.elements[n].kind in _SOURCES]
         root = sources[0] if sources else names[0]
         layers: list[list[str]] = [[root]]
         seen = {root}
@@ -375,8 +385,10 @@ def draw(graph: BondGraph, path: str | PathLike | None = None, engine: str = "au
     >>> {b.number: (b.stroke, bg.bonds[b.number - 1].head) for b in drawing.bonds}[5]
     ('head', 'C2')
     """
-    from ..bondgraph.elements import Sensor
-
+    _check_graph(graph, "draw")
+    if path is not None and not isinstance(path, str | PathLike):
+        raise TypeError(f"draw: path must be a file name (str or path-like), got "
+                        f"{type(path).__name__}")
     note = ""
     strokes: dict[int, str] = {}
     derivative: set[str] = set()
@@ -417,7 +429,7 @@ def draw(graph: BondGraph, path: str | PathLike | None = None, engine: str = "au
                                _along(middle, u, 0, n, 11.0)))
     signals = []
     for sensor in graph.elements.values():
-        if not isinstance(sensor, Sensor) or sensor.at not in nodes:
+        if not _is_sensor(sensor) or sensor.at not in nodes:
             continue
         source, target = nodes[sensor.at], nodes[sensor.name]
         start = _clip((source.x, source.y), (target.x, target.y), source)
@@ -549,14 +561,11 @@ def _svg(d: Drawing) -> str:
 
 
 def _png(d: Drawing, path: Path, dpi: float) -> None:
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        from matplotlib.figure import Figure
-        from matplotlib.patches import FancyBboxPatch, Polygon
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ModelError("a PNG drawing needs matplotlib: pip install 'bondsim[plot]'") from None
+    matplotlib = optional_import("matplotlib", "plot", "a PNG drawing")
+    matplotlib.use("Agg", force=False)
+    Figure = optional_import("matplotlib.figure", "plot", "a PNG drawing").Figure
+    patches = optional_import("matplotlib.patches", "plot", "a PNG drawing")
+    FancyBboxPatch, Polygon = patches.FancyBboxPatch, patches.Polygon
     # 100 drawing pixels to the inch, so that font sizes in points match the SVG's pixels
     fig = Figure(figsize=(d.width / 100, d.height / 100))
     ax = fig.add_axes((0, 0, 1, 1))

@@ -1,5 +1,10 @@
 """Response, Bode and pole-zero plots. matplotlib is imported inside each function only
 (extra ``[plot]``), never at ``import bondsim``.
+
+The functions draw data that a back end has computed (a simulation result, a time response,
+frequency-response or pole-zero data); they compute nothing themselves, so that data flows
+one way: ``analysis`` and ``simulate`` delegate their ``.plot()`` here, and nothing here
+imports them.
 """
 
 from __future__ import annotations
@@ -8,17 +13,19 @@ from typing import Any
 
 import numpy as np
 
-from ..core.errors import ModelError
+from ..core.errors import optional_import
 
 __all__ = ["simulation_plot", "response_plot", "bode_plot", "pole_zero_plot"]
 
 
-def _pyplot():
-    try:
-        import matplotlib.pyplot as plt
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ModelError("plotting needs matplotlib: pip install 'bondsim[plot]'") from None
-    return plt
+def _pyplot(feature: str):
+    return optional_import("matplotlib.pyplot", "plot", feature)
+
+
+def _require(data: Any, attributes: tuple[str, ...], what: str, make: str) -> None:
+    if not all(hasattr(data, a) for a in attributes) or callable(getattr(data, attributes[0])):
+        raise TypeError(f"{what} draws data computed beforehand, got {type(data).__name__}; "
+                        f"compute it with {make}")
 
 
 def simulation_plot(results: Any, names: Any = None, units: dict[str, str] | None = None,
@@ -55,8 +62,13 @@ def simulation_plot(results: Any, names: Any = None, units: dict[str, str] | Non
     >>> axes[0].get_ylabel(), len(axes[0].lines)
     ('q_C1 [C]', 2)
     """
-    plt = _pyplot()
     runs = list(results) if isinstance(results, (list, tuple)) else [results]
+    if not runs:
+        raise TypeError("simulation_plot needs a result or a non-empty list of results")
+    for run in runs:
+        _require(run, ("t", "states"), "simulation_plot",
+                 "system.simulate(t, ...)")
+    plt = _pyplot("simulation_plot")
     units = units or {}
     first = runs[0]
     names = list(names) if names else list(first.outputs) or list(first.states)
@@ -108,7 +120,9 @@ def response_plot(response: Any, ax: Any = None, **kwargs: Any):
     >>> ax.get_xlabel()
     't [s]'
     """
-    plt = _pyplot()
+    _require(response, ("t", "y", "outputs", "inputs"), "response_plot",
+             "bondsim.analysis.step_response(lin, t)")
+    plt = _pyplot("response_plot")
     if ax is None:
         _, ax = plt.subplots()
     y = np.asarray(response.y)
@@ -132,8 +146,8 @@ def bode_plot(data: Any, axes: Any = None, deg: bool = True, **kwargs: Any):
 
     Parameters
     ----------
-    data : FrequencyResponse or LinearSystem
-        A system is turned into data by `bondsim.analysis.bode`.
+    data : FrequencyResponse
+        From `bondsim.analysis.bode` (or `bondsim.analysis.frequency_response`).
     axes : pair of matplotlib.axes.Axes, optional
     deg : bool, optional
         Phase in degrees (default) or radians.
@@ -150,15 +164,14 @@ def bode_plot(data: Any, axes: Any = None, deg: bool = True, **kwargs: Any):
     >>> import matplotlib
     >>> matplotlib.use("Agg")
     >>> from bondsim import LinearSystem
-    >>> mag_ax, phase_ax = bode_plot(LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]))
+    >>> from bondsim.analysis import bode
+    >>> mag_ax, phase_ax = bode_plot(bode(LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])))
     >>> mag_ax.get_ylabel()
     'magnitude [dB]'
     """
-    from ..analysis.transfer import FrequencyResponse, bode
-
-    if not isinstance(data, FrequencyResponse):
-        data = bode(data)
-    plt = _pyplot()
+    _require(data, ("omega", "response", "inputs", "outputs"), "bode_plot",
+             "bondsim.analysis.bode(lin)")
+    plt = _pyplot("bode_plot")
     if axes is None:
         _, axes = plt.subplots(2, 1, sharex=True)
     mag_ax, phase_ax = axes
@@ -186,7 +199,8 @@ def pole_zero_plot(data: Any, ax: Any = None, **kwargs: Any):
 
     Parameters
     ----------
-    data : PoleZeroMap or LinearSystem
+    data : PoleZeroMap
+        From `bondsim.analysis.pole_zero_map`.
     ax : matplotlib.axes.Axes, optional
     **kwargs
         Passed to ``Axes.scatter``.
@@ -200,15 +214,13 @@ def pole_zero_plot(data: Any, ax: Any = None, **kwargs: Any):
     >>> import matplotlib
     >>> matplotlib.use("Agg")
     >>> from bondsim import LinearSystem
+    >>> from bondsim.analysis import pole_zero_map
     >>> lin = LinearSystem([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[3.0, 2.0]], [[0.0]])
-    >>> pole_zero_plot(lin).get_xlabel()
+    >>> pole_zero_plot(pole_zero_map(lin)).get_xlabel()
     'Re s'
     """
-    from ..analysis.transfer import PoleZeroMap, pole_zero_map
-
-    if not isinstance(data, PoleZeroMap):
-        data = pole_zero_map(data)
-    plt = _pyplot()
+    _require(data, ("poles", "zeros"), "pole_zero_plot", "bondsim.analysis.pole_zero_map(lin)")
+    plt = _pyplot("pole_zero_plot")
     if ax is None:
         _, ax = plt.subplots()
     ax.scatter(data.poles.real, data.poles.imag, marker="x", label="poles", **kwargs)
