@@ -9,6 +9,7 @@ import sympy as sp
 import bondsim as bs
 from bondsim import ModelError, System
 from bondsim.analysis import equilibrium
+from bondsim.core.errors import ConvergenceError
 
 x, v, F, m, b, k, g, L = sp.symbols("x v F m b k g L")
 
@@ -63,7 +64,9 @@ def test_continuum_of_equilibria_takes_the_guess():
 def test_no_equilibrium_is_a_clear_error():
     with pytest.raises(ModelError, match="no real equilibrium"):
         equilibrium(System([x], [x**2 + 1]))
-    with pytest.raises(ModelError, match="no equilibrium"):
+    # a numeric search that fails is a ConvergenceError (not a ModelError: the model may be
+    # fine, the guess is not)
+    with pytest.raises(ConvergenceError, match="no equilibrium found from the guess x = 0"):
         equilibrium(System([x], [sp.exp(x) + 1]))
     with pytest.raises(ModelError, match="no equilibrium"):
         equilibrium(System([x, v], [v, F], inputs=[F]), u0={"F": 1})
@@ -75,6 +78,8 @@ def test_no_equilibrium_is_a_clear_error():
         equilibrium(System([x], [sp.sin(bs.t) - x]))
     with pytest.raises(TypeError):
         equilibrium(System([x], [x]), x0=[1.0])
+    with pytest.raises(TypeError, match="equilibrium needs a System, got LinearSystem"):
+        equilibrium(System([x], [-x]).linearize())
 
 
 def test_numeric_result_solves_the_equations():

@@ -13,6 +13,7 @@ from bondsim.control import (
     place,
     reduced_observer,
 )
+from bondsim.core.errors import DesignError
 
 K_POLES = [-2, -3, -4, -5]
 L_POLES = [-8, -9, -10, -11]
@@ -97,7 +98,7 @@ def test_unobservable_mode_is_named(pendulum):
     lin = pendulum.linearize().numeric()
     angle_only = LinearSystem(lin.A, lin.B, lin.C[1:], lin.D[1:], states=lin.states,
                               inputs=lin.inputs, outputs=["theta_m"])
-    with pytest.raises(ModelError, match=r"unobservable mode\(s\) eigenvalue 0.*in x"):
+    with pytest.raises(DesignError, match=r"unobservable mode\(s\) eigenvalue 0.*in x"):
         observer(angle_only, L_POLES)
 
 

@@ -13,6 +13,7 @@ from bondsim.control import (
     reference_gain,
     state_feedback,
 )
+from bondsim.core.errors import DesignError
 
 # Linearized cart pendulum at the upright position (M = 1, m = 0.1, l = 0.5, g = 9.81),
 # written out by hand: x'' = (F - m g θ)/M, θ'' = ((M + m) g θ - F)/(M l).
@@ -108,9 +109,9 @@ def test_uncontrollable_mode_is_named():
     # the second state is decoupled from the input: eigenvalue 2 cannot move
     lin = LinearSystem([[1.0, 0.0], [0.0, 2.0]], [[1.0], [0.0]], [[1.0, 1.0]], [[0.0]],
                        states=["q_a", "q_b"])
-    with pytest.raises(ModelError, match=r"uncontrollable mode\(s\) eigenvalue 2\+0j in q_b"):
+    with pytest.raises(DesignError, match=r"uncontrollable mode\(s\) eigenvalue 2\+0j in q_b"):
         place(lin, [-1, -2])
-    with pytest.raises(ModelError, match="not stabilizable"):
+    with pytest.raises(DesignError, match="not stabilizable"):
         lqr(lin, 1, 1)
 
 
@@ -123,18 +124,18 @@ def test_stable_uncontrollable_mode_is_fine_for_lqr():
 @pytest.mark.parametrize("poles, message", [([-1, -2, -3], "3 poles given for 4 states"),
                                             ([-1, -2, -3 + 1j, -4], "needs its conjugate")])
 def test_wrong_poles(pendulum, poles, message):
-    with pytest.raises(ModelError, match=message):
+    with pytest.raises(DesignError, match=message):
         place(pendulum.linearize(), poles)
 
 
 def test_acker_refuses_several_inputs():
     lin = LinearSystem(np.eye(2), np.eye(2), np.eye(2), np.zeros((2, 2)))
-    with pytest.raises(ModelError, match="use place"):
+    with pytest.raises(DesignError, match="use place"):
         acker(lin, [-1, -2])
 
 
 def test_design_needs_linear_system(pendulum):
-    with pytest.raises(ModelError, match="linearize it first"):
+    with pytest.raises(TypeError, match="linearize it first"):
         place(pendulum, [-1, -2, -3, -4])
 
 

@@ -13,14 +13,13 @@ from typing import Any
 import numpy as np
 import sympy
 
-from ..core.errors import ModelError
+from .. import config
+from ..core.derivatives import jacobian
+from ..core.errors import ConvergenceError, ModelError
+from ..core.expressions import as_expression
 from ..core.symbols import resolve_values
 
 __all__ = ["equilibrium"]
-
-#: Largest number of unknowns handed to ``sympy.solve``: linear equations, other polynomials.
-SYMBOLIC_LIMIT = 12
-NONLINEAR_SYMBOLIC_LIMIT = 3
 
 
 def _as_number(value: Any) -> complex | None:
@@ -74,9 +73,18 @@ def equilibrium(sys: Any, u0: Mapping[Any, Any] | Sequence[Any] | None = None,
 
     Raises
     ------
+    TypeError
+        When `sys` is not a `System`.
     ModelError
-        When no equilibrium is found, the model depends explicitly on time, or the numeric
-        solution needs a parameter that has no value.
+        When the equations have no (real) solution, the model depends explicitly on time,
+        or the numeric solution needs a parameter that has no value.
+    ConvergenceError
+        When the numeric solution does not converge from `guess`.
+
+    Notes
+    -----
+    The symbolic route is taken up to ``bondsim.config.EQUILIBRIUM_LINEAR_LIMIT`` unknowns
+    for linear equations and ``EQUILIBRIUM_NONLINEAR_LIMIT`` for other polynomials.
 
     Examples
     --------
@@ -92,21 +100,22 @@ def equilibrium(sys: Any, u0: Mapping[Any, Any] | Sequence[Any] | None = None,
     from ..core.system import System
 
     if not isinstance(sys, System):
-        raise ModelError(f"equilibrium needs a System, got {type(sys).__name__}")
+        raise TypeError(f"equilibrium needs a System, got {type(sys).__name__}")
     values = {k: v for k, v in sys.params.items() if v is not None}
     values |= resolve_values(params, list(sys.params), "parameter")
     inputs = {u: 0 for u in sys.inputs} | resolve_values(u0, sys.inputs, "input")
     unknowns = list(sys.states) + list(sys.algebraic)
     start = resolve_values(guess, unknowns, "state")
-    point = {k: sympy.sympify(v) for k, v in (values | inputs).items()}
-    equations = [sympy.sympify(e).xreplace(point) for e in list(sys.f) + list(sys.residuals)]
+    point = {k: as_expression(v) for k, v in (values | inputs).items()}
+    equations = [as_expression(e).xreplace(point) for e in list(sys.f) + list(sys.residuals)]
     if any(e.has(sys.time) for e in equations):
         raise ModelError("the state equations depend explicitly on time t; an equilibrium "
                          "needs a time-invariant model (fix t or the inputs)")
     linear = all(sympy.Poly(e, *unknowns).total_degree() <= 1 for e in equations
                  if e.is_polynomial(*unknowns))
     polynomial = all(e.is_polynomial(*unknowns) for e in equations)
-    small = len(unknowns) <= (SYMBOLIC_LIMIT if linear else NONLINEAR_SYMBOLIC_LIMIT)
+    limit = config.EQUILIBRIUM_LINEAR_LIMIT if linear else config.EQUILIBRIUM_NONLINEAR_LIMIT
+    small = len(unknowns) <= limit
     if polynomial and small:
         try:
             solutions = sympy.solve(equations, unknowns, dict=True)
@@ -125,8 +134,8 @@ def equilibrium(sys: Any, u0: Mapping[Any, Any] | Sequence[Any] | None = None,
                     f"({solutions[0]}, ...)"
                 )
             best = _pick(real, unknowns, start)
-            fill = {x: sympy.sympify(start.get(x, 0)) for x in unknowns if x not in best}
-            return {x: sympy.sympify(best[x]).xreplace(fill) if x in best else fill[x]
+            fill = {x: as_expression(start.get(x, 0)) for x in unknowns if x not in best}
+            return {x: as_expression(best[x]).xreplace(fill) if x in best else fill[x]
                     for x in unknowns}
     return _numeric(equations, unknowns, start)
 
@@ -140,7 +149,7 @@ def _numeric(equations, unknowns, start) -> dict:
             "the numeric equilibrium needs values for parameter(s) "
             f"{', '.join(sorted(s.name for s in free))}; pass params="
         )
-    J = sympy.Matrix(equations).jacobian(unknowns)
+    J = sympy.Matrix(jacobian(equations, unknowns))
     fun = sympy.lambdify([unknowns], equations, "numpy")
     jac = sympy.lambdify([unknowns], J, "numpy")
     x0 = np.array([float(start.get(x, 0.0)) for x in unknowns])
@@ -151,7 +160,7 @@ def _numeric(equations, unknowns, start) -> dict:
     message = " ".join(str(result.message).split())
     if not result.success or not np.all(np.isfinite(residual)) or \
             np.max(np.abs(residual), initial=0.0) > 1e-8 * max(1.0, np.max(np.abs(result.x))):
-        raise ModelError(
+        raise ConvergenceError(
             f"no equilibrium found from the guess {guess_text}: {message} "
             f"(largest residual {np.max(np.abs(residual)):.3g}); "
             "try another guess="

@@ -38,9 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
+from .. import config
 from ..core.system import LinearSystem
 from .arithmetic import as_linear_system, float_matrices, free_parameters, numeric_system
-from .poles import EXACT_LIMIT
 
 __all__ = ["Mode", "modes", "MODE_KINDS"]
 
@@ -202,7 +202,7 @@ def modes(lin: LinearSystem, params: Mapping | None = None, rtol: float = 1e-6) 
     params : mapping, optional
         Parameter values for a symbolic system with free parameters (defaults are used
         otherwise). A system of exact numbers is classified exactly (up to
-        ``bondsim.analysis.poles.EXACT_LIMIT`` states; larger ones numerically).
+        ``bondsim.config.EXACT_POLES_UP_TO`` states; larger ones numerically).
     rtol : float, optional
         Relative tolerance of the numeric classification (zero real or imaginary part,
         repeated eigenvalues).
@@ -225,7 +225,7 @@ def modes(lin: LinearSystem, params: Mapping | None = None, rtol: float = 1e-6) 
     lin = as_linear_system(lin, "modes")
     states = tuple(x.name for x in lin.states)
     if (lin.is_symbolic and params is None and not free_parameters(lin)
-            and len(lin.states) <= EXACT_LIMIT):
+            and len(lin.states) <= config.EXACT_POLES_UP_TO):
         found = _exact_modes(sympy.Matrix(lin.A), states)
     else:
         A = float_matrices(numeric_system(lin, params, "modes"))[0]

@@ -14,14 +14,13 @@ import numpy as np
 import scipy.linalg
 import sympy
 
+from .. import config
 from ..core.errors import ModelError
 from ..core.system import LinearSystem
 from .arithmetic import as_linear_system, float_matrices, is_exact, numeric_system, s
 
 __all__ = ["poles", "zeros", "dcgain", "characteristic_polynomial"]
 
-#: Largest number of states whose eigenvalues are sought in closed form.
-EXACT_LIMIT = 4
 
 
 def characteristic_polynomial(lin: LinearSystem) -> sympy.Expr:
@@ -68,8 +67,8 @@ def poles(lin: LinearSystem, params: Mapping | None = None) -> list[sympy.Expr] 
     -------
     list of sympy.Expr or numpy.ndarray
         A symbolic system without `params` gives exact roots of ``det(s I - A)`` (up to
-        ``EXACT_LIMIT`` states, else numbers from the parameter defaults); a numeric one a
-        complex array.
+        ``bondsim.config.EXACT_POLES_UP_TO`` states, else numbers from the parameter
+        defaults); a numeric one a complex array.
 
     Raises
     ------
@@ -86,7 +85,7 @@ def poles(lin: LinearSystem, params: Mapping | None = None) -> list[sympy.Expr] 
     array([-1.+0.j, -2.+0.j])
     """
     lin = as_linear_system(lin, "poles")
-    if is_exact(lin, params) and len(lin.states) <= EXACT_LIMIT:
+    if is_exact(lin, params) and len(lin.states) <= config.EXACT_POLES_UP_TO:
         if not lin.states:
             return []
         return _roots(characteristic_polynomial(lin), "characteristic")
@@ -182,7 +181,7 @@ def zeros(lin: LinearSystem, params: Mapping | None = None) -> list[sympy.Expr] 
     array([-1.5+0.j])
     """
     lin = as_linear_system(lin, "zeros")
-    if is_exact(lin, params) and len(lin.states) <= 2 * EXACT_LIMIT:
+    if is_exact(lin, params) and len(lin.states) <= 2 * config.EXACT_POLES_UP_TO:
         return _exact_zeros(lin)
     A, B, C, D = float_matrices(numeric_system(lin, params, "zeros"))
     return _numeric_zeros(A, B, C, D)

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
+from .. import config
 from ..core.system import LinearSystem
 from .arithmetic import as_linear_system, float_matrices, free_parameters, numeric_system
-from .poles import EXACT_LIMIT
 from .realization import (
     _complement,
     _orthonormal_krylov,
@@ -229,7 +229,8 @@ def stability(lin: LinearSystem, params: Mapping | None = None,
     lin : LinearSystem
     params : mapping, optional
         Values for the parameters of a symbolic system (defaults otherwise). A system of
-        exact numbers is decided exactly (up to ``EXACT_LIMIT`` states, numerically beyond).
+        exact numbers is decided exactly (up to ``bondsim.config.EXACT_POLES_UP_TO`` states,
+        numerically beyond).
     rtol : float, optional
         Relative tolerance of the numeric decisions (zero real part, repeated eigenvalues).
 
@@ -254,6 +255,6 @@ def stability(lin: LinearSystem, params: Mapping | None = None,
     """
     lin = as_linear_system(lin, "stability")
     if (lin.is_symbolic and params is None and not free_parameters(lin)
-            and len(lin.states) <= EXACT_LIMIT):
+            and len(lin.states) <= config.EXACT_POLES_UP_TO):
         return _exact(lin)
     return _numeric(numeric_system(lin, params, "stability"), rtol)

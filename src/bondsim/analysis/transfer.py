@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import sympy
 
-from ..core.errors import ModelError
+from ..core.errors import ModelError, optional_import
 from ..core.system import LinearSystem
 from .arithmetic import as_linear_system, float_matrices, is_exact, numeric_system, s
 
@@ -104,8 +104,7 @@ def to_transfer_function(lin: LinearSystem, params: Mapping | None = None):
     >>> G.num[0][0], G.den[0][0]
     (array([3.]), array([1., 2.]))
     """
-    import control
-
+    control = optional_import("control", "control", "to_transfer_function")
     num = numeric_system(lin, params, "to_transfer_function")
     return control.ss2tf(num.to_control())
 

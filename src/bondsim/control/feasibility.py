@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.errors import ModelError
+from ..core.errors import DesignError, ModelError
 from ..core.system import LinearSystem, System
 
 __all__ = ["numeric_linear", "require_controllable", "require_observable", "check_poles"]
@@ -36,8 +36,10 @@ def numeric_linear(lin: Any, params: Mapping[Any, Any] | None, what: str) -> Lin
 
     Raises
     ------
+    TypeError
+        For a `System` (linearize it first) or anything else that is not a `LinearSystem`.
     ModelError
-        For a `System` (linearize it first) or a parameter without a value.
+        For a parameter without a value.
 
     Examples
     --------
@@ -47,10 +49,10 @@ def numeric_linear(lin: Any, params: Mapping[Any, Any] | None, what: str) -> Lin
     array([[-1.]])
     """
     if isinstance(lin, System):
-        raise ModelError(f"{what} needs a LinearSystem, got a System; linearize it first "
-                         "with sys.linearize(x0=..., u0=...)")
+        raise TypeError(f"{what} needs a LinearSystem, got a System; linearize it first "
+                        "with sys.linearize(x0=..., u0=...)")
     if not isinstance(lin, LinearSystem):
-        raise ModelError(f"{what} needs a LinearSystem, got {type(lin).__name__}")
+        raise TypeError(f"{what} needs a LinearSystem, got {type(lin).__name__}")
     try:
         return lin.numeric(params)
     except ModelError as error:
@@ -87,7 +89,7 @@ def require_controllable(lin: LinearSystem, what: str, stabilizable: bool = Fals
 
     Raises
     ------
-    ModelError
+    DesignError
         Naming each uncontrollable mode (eigenvalue and the states it lives in).
 
     Examples
@@ -95,7 +97,7 @@ def require_controllable(lin: LinearSystem, what: str, stabilizable: bool = Fals
     >>> lin = LinearSystem([[1.0, 0.0], [0.0, 2.0]], [[1.0], [0.0]], [[1.0, 1.0]], [[0.0]])
     >>> try:
     ...     require_controllable(lin, "place")
-    ... except ModelError as error:
+    ... except DesignError as error:
     ...     print(error)
     place: the inputs [u0] cannot move the uncontrollable mode(s) eigenvalue 2+0j in x1;
     no state feedback can place that pole
@@ -107,7 +109,7 @@ def require_controllable(lin: LinearSystem, what: str, stabilizable: bool = Fals
         inputs = ", ".join(u.name for u in lin.inputs)
         cure = ("it is not stabilizable" if stabilizable
                 else "no state feedback can place that pole")
-        raise ModelError(f"{what}: the inputs [{inputs}] cannot move the uncontrollable "
+        raise DesignError(f"{what}: the inputs [{inputs}] cannot move the uncontrollable "
                          f"mode(s) {_describe(modes)}; {cure}")
 
 
@@ -125,7 +127,7 @@ def require_observable(lin: LinearSystem, what: str, detectable: bool = False) -
 
     Raises
     ------
-    ModelError
+    DesignError
         Naming each unobservable mode.
 
     Examples
@@ -133,7 +135,7 @@ def require_observable(lin: LinearSystem, what: str, detectable: bool = False) -
     >>> lin = LinearSystem([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[0.0, 1.0]], [[0.0]])
     >>> try:
     ...     require_observable(lin, "observer")
-    ... except ModelError as error:
+    ... except DesignError as error:
     ...     print(error)
     observer: the outputs [y0] do not see the unobservable mode(s) eigenvalue 0+0j in x0;
     no observer can place that pole (measure more outputs)
@@ -143,7 +145,7 @@ def require_observable(lin: LinearSystem, what: str, detectable: bool = False) -
         modes = tuple(m for m in modes if m.eigenvalue.real >= 0)
     if modes:
         outputs = ", ".join(y.name for y in lin.outputs)
-        raise ModelError(f"{what}: the outputs [{outputs}] do not see the unobservable "
+        raise DesignError(f"{what}: the outputs [{outputs}] do not see the unobservable "
                          f"mode(s) {_describe(modes)}; no observer can place that pole "
                          "(measure more outputs)")
 
@@ -151,22 +153,45 @@ def require_observable(lin: LinearSystem, what: str, detectable: bool = False) -
 def check_poles(poles: Any, n: int, what: str) -> np.ndarray:
     """The desired poles as a complex array of length `n`, closed under conjugation.
 
+    Parameters
+    ----------
+    poles : sequence of complex
+        The poles asked for.
+    n : int
+        How many there must be.
+    what : str
+        The design asking, for the message.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, of length `n`.
+
     Raises
     ------
-    ModelError
-        For a wrong number of poles or a complex pole without its conjugate.
+    TypeError
+        For poles that are not numbers.
+    DesignError
+        For a wrong number of poles, a pole that is not finite, or a complex pole without its
+        conjugate.
 
     Examples
     --------
     >>> try:
     ...     check_poles([-1, -2], 3, "place")
-    ... except ModelError as error:
+    ... except DesignError as error:
     ...     print(error)
     place: 2 poles given for 3 states; give exactly 3
     """
-    poles = np.atleast_1d(np.asarray(poles, dtype=complex)).ravel()
+    try:
+        poles = np.atleast_1d(np.asarray(poles, dtype=complex)).ravel()
+    except (TypeError, ValueError):
+        raise TypeError(f"{what}: the poles must be a sequence of numbers, got {poles!r}"
+                        ) from None
+    if not np.all(np.isfinite(poles)):
+        raise DesignError(f"{what}: every pole must be finite, got {poles.tolist()}")
     if poles.size != n:
-        raise ModelError(f"{what}: {poles.size} poles given for {n} states; give exactly {n}")
+        raise DesignError(f"{what}: {poles.size} poles given for {n} states; give exactly {n}")
     remaining = list(poles)
     while remaining:
         p = remaining.pop(0)
@@ -174,7 +199,7 @@ def check_poles(poles: Any, n: int, what: str) -> np.ndarray:
             match = [k for k, q in enumerate(remaining) if abs(q - p.conjugate()) <= 1e-9 *
                      max(1.0, abs(p))]
             if not match:
-                raise ModelError(f"{what}: the complex pole {p:g} needs its conjugate "
+                raise DesignError(f"{what}: the complex pole {p:g} needs its conjugate "
                                  f"{p.conjugate():g} too (the gains are real)")
             remaining.pop(match[0])
     return poles

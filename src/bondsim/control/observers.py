@@ -16,7 +16,7 @@ import numpy as np
 import scipy.linalg
 import sympy
 
-from ..core.errors import ModelError
+from ..core.errors import DesignError, ModelError
 from ..core.system import LinearSystem
 from .feasibility import check_poles, numeric_linear, require_observable
 from .statefeedback import place
@@ -48,8 +48,10 @@ def observer(lin: LinearSystem, poles: Sequence[complex],
 
     Raises
     ------
+    DesignError
+        For a wrong number of poles or an unobservable mode (named).
     ModelError
-        For a wrong number of poles, an unobservable mode (named), or missing parameters.
+        For a parameter of a symbolic `lin` without a value.
 
     Examples
     --------
@@ -150,7 +152,7 @@ def reduced_observer(lin: LinearSystem, poles: Sequence[complex],
 
     Raises
     ------
-    ModelError
+    DesignError
         For dependent outputs (C not of full row rank), a wrong number of poles, or an
         unobservable mode.
 
@@ -167,7 +169,7 @@ def reduced_observer(lin: LinearSystem, poles: Sequence[complex],
     A, B, C, D = (np.asarray(M, dtype=float) for M in num)
     n, p = A.shape[0], C.shape[0]
     if np.linalg.matrix_rank(C) < p:
-        raise ModelError(f"reduced_observer: the outputs {', '.join(y.name for y in num.outputs)}"
+        raise DesignError(f"reduced_observer: the outputs {', '.join(y.name for y in num.outputs)}"
                          " are linearly dependent (C is not of full row rank); drop one")
     poles = check_poles(poles, n - p, "reduced_observer")
     require_observable(num, "reduced_observer")

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import sympy
 
-from ..core.errors import ModelError
+from ..core.errors import DesignError, ModelError, optional_import
 from ..core.system import LinearSystem
 from .feasibility import check_poles, numeric_linear, require_controllable
 
@@ -22,13 +22,8 @@ __all__ = ["place", "acker", "lqr", "reference_gain", "state_feedback", "Integra
            "integral_action"]
 
 
-def _control():
-    try:
-        import control
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ModelError("control design needs python-control: pip install 'bondsim[control]'"
-                         ) from None
-    return control
+def _control(feature: str):
+    return optional_import("control", "control", feature)
 
 
 def _matrices(num: LinearSystem) -> tuple[np.ndarray, ...]:
@@ -54,8 +49,15 @@ def place(lin: LinearSystem, poles: Sequence[complex],
 
     Raises
     ------
+    TypeError
+        For a `lin` that is not a `LinearSystem`.
+    DesignError
+        For a wrong number of poles, an uncontrollable mode (named), or a pole repeated more
+        often than the inputs allow.
     ModelError
-        For a wrong number of poles, an uncontrollable mode (named), or missing parameters.
+        For a parameter of a symbolic `lin` without a value.
+    MissingDependency
+        Without python-control.
 
     Notes
     -----
@@ -77,9 +79,9 @@ def place(lin: LinearSystem, poles: Sequence[complex],
     if repeated > rank:
         if B.shape[1] == 1:
             return acker(num, poles)
-        raise ModelError(f"place: a pole repeated {repeated} times needs rank(B) >= "
+        raise DesignError(f"place: a pole repeated {repeated} times needs rank(B) >= "
                          f"{repeated}, B has rank {rank}; spread the poles apart")
-    return np.atleast_2d(np.asarray(_control().place(A, B, poles), dtype=float))
+    return np.atleast_2d(np.asarray(_control("place").place(A, B, poles), dtype=float))
 
 
 def acker(lin: LinearSystem, poles: Sequence[complex],
@@ -101,8 +103,10 @@ def acker(lin: LinearSystem, poles: Sequence[complex],
 
     Raises
     ------
-    ModelError
+    DesignError
         For several inputs (use `place`), a wrong number of poles, an uncontrollable mode.
+    MissingDependency
+        Without python-control.
 
     Examples
     --------
@@ -113,11 +117,11 @@ def acker(lin: LinearSystem, poles: Sequence[complex],
     num = numeric_linear(lin, params, "acker")
     A, B, _, _ = _matrices(num)
     if B.shape[1] != 1:
-        raise ModelError(f"acker is for one input, the system has {B.shape[1]} "
+        raise DesignError(f"acker is for one input, the system has {B.shape[1]} "
                          f"({', '.join(u.name for u in num.inputs)}); use place")
     poles = check_poles(poles, A.shape[0], "acker")
     require_controllable(num, "acker")
-    return np.atleast_2d(np.asarray(_control().acker(A, B, poles), dtype=float))
+    return np.atleast_2d(np.asarray(_control("acker").acker(A, B, poles), dtype=float))
 
 
 def lqr(lin: LinearSystem, Q: Any, R: Any, N: Any = None,
@@ -143,8 +147,13 @@ def lqr(lin: LinearSystem, Q: Any, R: Any, N: Any = None,
     Raises
     ------
     ModelError
-        For weights of the wrong shape, an R that is not positive definite, or an unstable
-        uncontrollable mode (the system is not stabilizable).
+        For weights of the wrong shape.
+    DesignError
+        For a Q that is not positive semidefinite, an R that is not positive definite, an
+        unstable uncontrollable mode (the system is not stabilizable), or a Riccati equation
+        without a stabilizing solution.
+    MissingDependency
+        Without python-control.
 
     Examples
     --------
@@ -159,17 +168,30 @@ def lqr(lin: LinearSystem, Q: Any, R: Any, N: Any = None,
     n, m = B.shape
     Q, R = _weight(Q, n, "Q"), _weight(R, m, "R")
     if not np.allclose(Q, Q.T) or np.linalg.eigvalsh((Q + Q.T) / 2).min() < -1e-12:
-        raise ModelError("lqr: Q must be symmetric positive semidefinite")
+        raise DesignError("lqr: Q must be symmetric positive semidefinite")
     if not np.allclose(R, R.T) or np.linalg.eigvalsh((R + R.T) / 2).min() <= 0:
-        raise ModelError("lqr: R must be symmetric positive definite")
+        raise DesignError("lqr: R must be symmetric positive definite")
     require_controllable(num, "lqr", stabilizable=True)
     args = (A, B, Q, R) if N is None else (A, B, Q, R, np.asarray(N, dtype=float).reshape(n, m))
-    K, _, _ = _control().lqr(*args)
+    control = _control("lqr")
+    try:
+        K, _, closed = control.lqr(*args)
+    except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as error:
+        raise DesignError(f"lqr: the Riccati equation has no stabilizing solution ({error}); "
+                          "check that (A, Q) has no unobservable mode on the imaginary axis"
+                          ) from None
+    if not np.all(np.isfinite(K)) or np.max(np.real(closed), initial=-1.0) >= 0:
+        raise DesignError("lqr: the Riccati solution does not stabilize the loop (closed-loop "
+                          f"eigenvalues {np.round(closed, 6).tolist()}); check the weights")
     return np.atleast_2d(np.asarray(K, dtype=float))
 
 
 def _weight(W: Any, size: int, name: str) -> np.ndarray:
-    W = np.asarray(W, dtype=float)
+    try:
+        W = np.asarray(W, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"lqr: {name} must be a number or an array of numbers, got {W!r}"
+                        ) from None
     if W.ndim == 0:
         W = W * np.eye(size)
     elif W.ndim == 1:
@@ -184,7 +206,7 @@ def _closed_dcgain(A, B, C, D, K) -> np.ndarray:
     try:
         return Ccl @ np.linalg.solve(-Acl, B) + D
     except np.linalg.LinAlgError:
-        raise ModelError("reference_gain: A - B K is singular (a closed-loop pole at s = 0); "
+        raise DesignError("reference_gain: A - B K is singular (a closed-loop pole at s = 0); "
                          "choose K that moves it") from None
 
 
@@ -210,7 +232,7 @@ def reference_gain(lin: LinearSystem, K: Any, params: Mapping[Any, Any] | None =
 
     Raises
     ------
-    ModelError
+    DesignError
         When the closed loop has a pole or a zero at s = 0 (no gain can track).
 
     Examples
@@ -224,7 +246,7 @@ def reference_gain(lin: LinearSystem, K: Any, params: Mapping[Any, Any] | None =
     K = _gain(K, B.shape[1], A.shape[0], "K")
     G0 = _closed_dcgain(A, B, C, D, K)
     if np.linalg.matrix_rank(G0) < min(G0.shape):
-        raise ModelError("reference_gain: the loop closed by K has a zero at s = 0 (DC gain "
+        raise DesignError("reference_gain: the loop closed by K has a zero at s = 0 (DC gain "
                          f"{G0.tolist()} is singular); the outputs cannot track a constant")
     return np.linalg.inv(G0) if G0.shape[0] == G0.shape[1] else np.linalg.pinv(G0)
 
@@ -331,8 +353,9 @@ def integral_action(lin: LinearSystem, poles: Sequence[complex] | None = None,
     Raises
     ------
     ModelError
-        When neither or both of `poles` and `Q`/`R` are given, or the augmented system is
-        not controllable (the plant has a zero at s = 0).
+        When neither or both of `poles` and `Q`/`R` are given.
+    DesignError
+        When the augmented system is not controllable (the plant has a zero at s = 0).
 
     Examples
     --------

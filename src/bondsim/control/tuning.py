@@ -20,8 +20,9 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
+from .. import config
 from ..analysis.step_info import StepInfo, step_info
-from ..core.errors import BondsimError, ModelError
+from ..core.errors import BondsimError, ConvergenceError, DesignError, ModelError
 from ..core.system import LinearSystem, System
 from .controllers import PID
 
@@ -146,7 +147,8 @@ def _siso_polynomials(A, B, C, D) -> tuple[np.ndarray, np.ndarray]:
     numer = np.trim_zeros(np.where(np.abs(numer) < 1e-12 * max(1.0, np.abs(numer).max()), 0.0,
                                    numer), "f")
     if numer.size == 0:
-        raise ModelError("tune_pid: the plant's transfer function is zero")
+        raise DesignError("tune_pid: the plant's transfer function is zero; no controller "
+                          "moves its output")
     return numer, den
 
 
@@ -188,6 +190,10 @@ def tune_pid(plant: LinearSystem | System, rise_time: float | None = None,
     ------
     ModelError
         For no specification, an unknown structure, or a plant that is not SISO.
+    DesignError
+        For a plant whose transfer function is zero.
+    ConvergenceError
+        When the search finds no stabilizing gains.
 
     Examples
     --------
@@ -211,7 +217,7 @@ def tune_pid(plant: LinearSystem | System, rise_time: float | None = None,
     slowest = np.abs(np.linalg.eigvals(A)).max(initial=1.0) if A.size else 1.0
     horizon = t_final or (3.0 * settling_time if settling_time else
                           30.0 * rise_time if rise_time else 20.0 / max(1e-3, slowest))
-    t = np.linspace(0.0, horizon, 1001)
+    t = np.linspace(0.0, horizon, config.GRID_POINTS)
     names = {"pid": ("kp", "ki", "kd"), "pi": ("kp", "ki"), "pd": ("kp", "kd")}[structure]
 
     def gains(z):
@@ -272,8 +278,8 @@ def tune_pid(plant: LinearSystem | System, rise_time: float | None = None,
             best, best_cost = result.x, float(result.fun)
     closed, info = evaluate(best)
     if info is None:
-        raise ModelError("tune_pid: found no stabilizing gains; try initial= or another "
-                         "structure")
+        raise ConvergenceError(f"tune_pid: the search from {len(starts)} starting points found "
+                               "no stabilizing gains; try initial= or another structure")
     met = violation(info, 1.0) == 0.0
     if not met:
         warnings.warn(f"tune_pid: the specifications are not all met (best: rise time "

@@ -8,11 +8,12 @@ generalized forces ``Q(q, q_dot, u, t)``::
 with ``forcing = Q - dD/dq_dot - coriolis - gravity``. The states are ``[q, q_dot]``.
 
 How ``q''`` is obtained (``form="auto"``): solved symbolically (LU, then ``cancel``) when the
-mass matrix is diagonal or there are at most `SYMBOLIC_LIMIT` coordinates, unless the solution
-grows past `BLOWUP_OPS` operations; otherwise the mass-matrix form is kept: the accelerations
-``<q>_ddot`` are algebraic variables with residuals ``M q'' - forcing = 0``, linear in them, so
-the solver (IDA) solves ``M q'' = forcing`` numerically at every step and ``linearize``
-eliminates them. No symbolic inverse of a large mass matrix is ever formed.
+mass matrix is diagonal or there are at most ``bondsim.config.LAGRANGE_SYMBOLIC_LIMIT``
+coordinates, unless the solution grows past ``config.LAGRANGE_BLOWUP_OPS`` operations;
+otherwise the mass-matrix form is kept: the accelerations ``<q>_ddot`` are algebraic variables
+with residuals ``M q'' - forcing = 0``, linear in them, so the solver (IDA) solves
+``M q'' = forcing`` numerically at every step and ``linearize`` eliminates them. No symbolic
+inverse of a large mass matrix is ever formed.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from typing import Any
 
 import sympy
 
+from .. import config
 from ..core.energy import Energy
 from ..core.errors import ModelError
 from ..core.symbols import t
@@ -32,10 +34,10 @@ from .elements import Element
 
 __all__ = ["LagrangianModel", "lagrangian", "solve_mass_matrix", "SYMBOLIC_LIMIT", "BLOWUP_OPS"]
 
-#: Coordinates up to which ``M q'' = forcing`` is solved symbolically (any n if M is diagonal).
-SYMBOLIC_LIMIT = 3
-#: Operation count of the symbolic accelerations beyond which the mass-matrix form is kept.
-BLOWUP_OPS = 5_000
+#: Deprecated aliases of ``bondsim.config.LAGRANGE_SYMBOLIC_LIMIT`` and
+#: ``config.LAGRANGE_BLOWUP_OPS`` (their values at import; the code reads the config).
+SYMBOLIC_LIMIT = config.LAGRANGE_SYMBOLIC_LIMIT
+BLOWUP_OPS = config.LAGRANGE_BLOWUP_OPS
 _CANCEL_OPS = 150  # entries larger than this are not put over a common denominator
 _TRIGSIMP_OPS = 250  # mass-matrix entries larger than this are not trigsimp'ed
 
@@ -60,11 +62,12 @@ def _tidy_fraction(expr: sympy.Expr) -> sympy.Expr:
 def solve_mass_matrix(M: sympy.Matrix, rhs: sympy.Matrix) -> sympy.Matrix | None:
     """``M^-1 rhs`` symbolically, or None when that would blow up.
 
-    Diagonal mass matrices are divided out for any size. Otherwise, up to `SYMBOLIC_LIMIT`
-    unknowns, the solution is written over the one common denominator ``det M`` (Cramer's
-    rule: ``adj(M) rhs / det M``; LU elimination would nest fractions whose cancellation
-    explodes already at three coordinates), and an entry is cancelled to lowest terms only
-    while it is small. A solution with more than `BLOWUP_OPS` operations is refused.
+    Diagonal mass matrices are divided out for any size. Otherwise, up to
+    ``bondsim.config.LAGRANGE_SYMBOLIC_LIMIT`` unknowns, the solution is written over the one
+    common denominator ``det M`` (Cramer's rule: ``adj(M) rhs / det M``; LU elimination would
+    nest fractions whose cancellation explodes already at three coordinates), and an entry is
+    cancelled to lowest terms only while it is small. A solution with more than
+    ``config.LAGRANGE_BLOWUP_OPS`` operations is refused.
 
     Examples
     --------
@@ -82,7 +85,7 @@ def solve_mass_matrix(M: sympy.Matrix, rhs: sympy.Matrix) -> sympy.Matrix | None
     n = M.rows
     if M.is_diagonal():
         solution = [_tidy_fraction(rhs[i] / M[i, i]) for i in range(n)]
-    elif n > SYMBOLIC_LIMIT:
+    elif n > config.LAGRANGE_SYMBOLIC_LIMIT:
         return None
     else:
         det = sympy.factor_terms(_tidy_trig(M.det(method="berkowitz")))
@@ -91,7 +94,7 @@ def solve_mass_matrix(M: sympy.Matrix, rhs: sympy.Matrix) -> sympy.Matrix | None
         numerators = M.adjugate(method="berkowitz") * rhs
         solution = [_tidy_fraction(sympy.factor_terms(sympy.expand(e)) / det)
                     for e in numerators]
-    if sum(sympy.count_ops(e) for e in solution) > BLOWUP_OPS:
+    if sum(sympy.count_ops(e) for e in solution) > config.LAGRANGE_BLOWUP_OPS:
         return None
     return sympy.Matrix(solution)
 
