@@ -12,6 +12,7 @@ import numpy as np
 import sympy
 
 from ..core.errors import ModelError, optional_import
+from ..core.expressions import as_expression
 from ..core.system import LinearSystem
 from .arithmetic import as_linear_system, float_matrices, is_exact, numeric_system, s
 
@@ -79,7 +80,7 @@ def transfer_function(lin: LinearSystem, params: Mapping | None = None) -> sympy
         from ..core.symbols import resolve_values
 
         values = resolve_values(params, list(lin.params), "parameter")
-        A, B, C, D = (M.xreplace({k: sympy.sympify(v) for k, v in values.items()})
+        A, B, C, D = (M.xreplace({k: as_expression(v) for k, v in values.items()})
                       for M in (A, B, C, D))
     n = A.shape[0]
     sI_A = s * sympy.eye(n) - A

@@ -17,6 +17,7 @@ from typing import Any
 import sympy
 from sympy.core.function import AppliedUndef
 
+from ..core import expressions
 from ..core.errors import ModelError
 from ..core.symbols import t
 
@@ -49,7 +50,7 @@ def plain(expr: Any) -> Any:
     >>> plain(m * 2) == 2 * sympy.Symbol("m")
     True
     """
-    expr = sympy.sympify(expr)
+    expr = expressions.as_expression(expr)
     swap = {s: sympy.Symbol(s.name) for s in expr.free_symbols
             if isinstance(s, sympy.Symbol) and not isinstance(s, sympy.Dummy)
             and s != sympy.Symbol(s.name)}
@@ -71,7 +72,7 @@ def as_expression(value: Any, what: str) -> sympy.Expr:
             raise ModelError(f"{what} {value!r} is not a name; pass a sympy expression")
         return sympy.Symbol(value)
     if isinstance(value, (Number, sympy.Basic)) and not isinstance(value, bool):
-        expr = sympy.sympify(value)
+        expr = expressions.as_expression(value)
         if isinstance(expr, sympy.Expr):
             return plain(expr)
     raise ModelError(f"{what} must be a number, a name or a sympy expression, got {value!r}")
@@ -175,7 +176,7 @@ class Coordinates:
         if isinstance(expr, str):
             raise ModelError(f"{what} must be a sympy expression or a number, got {expr!r}")
         try:
-            expr = sympy.sympify(expr, strict=True)
+            expr = expressions.as_expression(expr)
         except sympy.SympifyError:
             raise ModelError(f"{what} must be a sympy expression, got {expr!r}") from None
         if not isinstance(expr, sympy.Expr):
@@ -207,7 +208,8 @@ def time_derivative(expr: sympy.Expr, coordinates: Sequence[sympy.Symbol]) -> sy
     >>> time_derivative(l * sympy.sin(theta), [theta])
     l*theta_dot*cos(theta)
     """
-    rate = sympy.sympify(expr).diff(t)
+    expr = expressions.as_expression(expr)
+    rate = expr.diff(t)
     for q in coordinates:
-        rate += sympy.sympify(expr).diff(q) * velocity_symbol(q)
+        rate += expr.diff(q) * velocity_symbol(q)
     return rate

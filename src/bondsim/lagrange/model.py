@@ -27,6 +27,7 @@ import sympy
 from .. import config
 from ..core.energy import Energy
 from ..core.errors import ModelError
+from ..core.expressions import as_expression
 from ..core.symbols import t
 from ..core.system import System
 from .coordinates import Coordinates, velocity_symbol
@@ -609,7 +610,7 @@ class LagrangianModel:
 
 def _is_zero(value: Any) -> bool:
     return isinstance(value, (int, float, sympy.Basic)) and not isinstance(value, bool) and (
-        sympy.sympify(value) == 0)
+        as_expression(value) == 0)
 
 
 def lagrangian(
