@@ -168,7 +168,7 @@ def test_missing_parameters_are_named():
 
 
 def test_needs_a_linear_system():
-    with pytest.raises(ModelError, match="needs a LinearSystem"):
+    with pytest.raises(TypeError, match="needs a LinearSystem"):
         poles([[1, 2], [3, 4]])
 
 

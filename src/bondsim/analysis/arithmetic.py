@@ -23,9 +23,35 @@ s = sympy.Symbol("s")
 
 
 def as_linear_system(lin: Any, what: str = "this analysis") -> LinearSystem:
-    """`lin` itself when it is a `LinearSystem`, else a clear error."""
+    """`lin` itself when it is a `LinearSystem`, else a clear error.
+
+    Parameters
+    ----------
+    lin : LinearSystem
+        The system an analysis was given.
+    what : str, optional
+        The analysis, for the message.
+
+    Returns
+    -------
+    LinearSystem
+        `lin`.
+
+    Raises
+    ------
+    TypeError
+        For anything else, e.g. a `System` that has not been linearized.
+
+    Examples
+    --------
+    >>> as_linear_system([[1.0]], "poles")
+    Traceback (most recent call last):
+    ...
+    TypeError: poles needs a LinearSystem, got list; linearize a System first with \
+sys.linearize()
+    """
     if not isinstance(lin, LinearSystem):
-        raise ModelError(
+        raise TypeError(
             f"{what} needs a LinearSystem, got {type(lin).__name__}; "
             "linearize a System first with sys.linearize()"
         )
