@@ -8,12 +8,11 @@ generalized forces ``Q(q, q_dot, u, t)``::
 with ``forcing = Q - dD/dq_dot - coriolis - gravity``. The states are ``[q, q_dot]``.
 
 How ``q''`` is obtained (``form="auto"``): solved symbolically (LU, then ``cancel``) when the
-mass matrix is diagonal or there are at most ``bondsim.config.LAGRANGE_SYMBOLIC_LIMIT``
-coordinates, unless the solution grows past ``config.LAGRANGE_BLOWUP_OPS`` operations;
-otherwise the mass-matrix form is kept: the accelerations ``<q>_ddot`` are algebraic variables
-with residuals ``M q'' - forcing = 0``, linear in them, so the solver (IDA) solves
-``M q'' = forcing`` numerically at every step and ``linearize`` eliminates them. No symbolic
-inverse of a large mass matrix is ever formed.
+mass matrix is diagonal or there are at most `SYMBOLIC_LIMIT` coordinates, unless the solution
+grows past `BLOWUP_OPS` operations; otherwise the mass-matrix form is kept: the accelerations
+``<q>_ddot`` are algebraic variables with residuals ``M q'' - forcing = 0``, linear in them, so
+the solver (IDA) solves ``M q'' = forcing`` numerically at every step and ``linearize``
+eliminates them. No symbolic inverse of a large mass matrix is ever formed.
 """
 
 from __future__ import annotations
@@ -63,12 +62,11 @@ def _tidy_fraction(expr: sympy.Expr) -> sympy.Expr:
 def solve_mass_matrix(M: sympy.Matrix, rhs: sympy.Matrix) -> sympy.Matrix | None:
     """``M^-1 rhs`` symbolically, or None when that would blow up.
 
-    Diagonal mass matrices are divided out for any size. Otherwise, up to
-    ``bondsim.config.LAGRANGE_SYMBOLIC_LIMIT`` unknowns, the solution is written over the one
-    common denominator ``det M`` (Cramer's rule: ``adj(M) rhs / det M``; LU elimination would
-    nest fractions whose cancellation explodes already at three coordinates), and an entry is
-    cancelled to lowest terms only while it is small. A solution with more than
-    ``config.LAGRANGE_BLOWUP_OPS`` operations is refused.
+    Diagonal mass matrices are divided out for any size. Otherwise, up to `SYMBOLIC_LIMIT`
+    unknowns, the solution is written over the one common denominator ``det M`` (Cramer's
+    rule: ``adj(M) rhs / det M``; LU elimination would nest fractions whose cancellation
+    explodes already at three coordinates), and an entry is cancelled to lowest terms only
+    while it is small. A solution with more than `BLOWUP_OPS` operations is refused.
 
     Examples
     --------
