@@ -59,7 +59,23 @@ sys.linearize()
 
 
 def free_parameters(lin: LinearSystem) -> list[sympy.Symbol]:
-    """The symbols left in A, B, C, D (none for a numeric or an exact-number system)."""
+    """The symbols left in A, B, C, D (none for a numeric or an exact-number system).
+
+    Parameters
+    ----------
+    lin : LinearSystem
+
+    Returns
+    -------
+    list of sympy.Symbol
+        Sorted by name.
+
+    Examples
+    --------
+    >>> k, m = sympy.symbols("k m")
+    >>> free_parameters(LinearSystem([[0, 1], [-k / m, 0]], [[0], [1]], [[1, 0]], [[0]]))
+    [k, m]
+    """
     if not lin.is_symbolic:
         return []
     free = set().union(*(M.free_symbols for M in lin))
@@ -67,7 +83,24 @@ def free_parameters(lin: LinearSystem) -> list[sympy.Symbol]:
 
 
 def is_exact(lin: LinearSystem, params: Mapping[Any, Any] | None = None) -> bool:
-    """True when the analysis can run in exact sympy arithmetic (no ``params`` given)."""
+    """True when the analysis can run in exact sympy arithmetic (no ``params`` given).
+
+    Parameters
+    ----------
+    lin : LinearSystem
+    params : mapping, optional
+        Parameter values asked for; with them the analysis runs in floating point.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> lin = LinearSystem(sympy.Matrix([[-1]]), [[1]], [[1]], [[0]])
+    >>> is_exact(lin), is_exact(lin, {}), is_exact(lin.numeric())
+    (True, False, False)
+    """
     return lin.is_symbolic and params is None
 
 
@@ -76,10 +109,31 @@ def numeric_system(
 ) -> LinearSystem:
     """`lin` with float matrices, naming missing parameters in the error.
 
+    Parameters
+    ----------
+    lin : LinearSystem
+    params : mapping, optional
+        Parameter values (names or symbols), over the defaults.
+    what : str, optional
+        The analysis asking, for the message.
+
+    Returns
+    -------
+    LinearSystem
+        With numpy matrices.
+
     Raises
     ------
+    TypeError
+        When `lin` is not a `LinearSystem`.
     ModelError
         When a parameter has neither a default nor a value in `params`.
+
+    Examples
+    --------
+    >>> a = sympy.Symbol("a")
+    >>> numeric_system(LinearSystem([[a]], [[1]], [[1]], [[0]]), {"a": -2}).A
+    array([[-2.]])
     """
     lin = as_linear_system(lin, what)
     try:
@@ -89,5 +143,20 @@ def numeric_system(
 
 
 def float_matrices(lin: LinearSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A, B, C, D of a numeric system as float arrays."""
+    """A, B, C, D of a numeric system as float arrays.
+
+    Parameters
+    ----------
+    lin : LinearSystem
+        Numeric (see `numeric_system`).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+
+    Examples
+    --------
+    >>> [M.shape for M in float_matrices(LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]))]
+    [(1, 1), (1, 1), (1, 1), (1, 1)]
+    """
     return tuple(np.asarray(M, dtype=float) for M in lin)  # type: ignore[return-value]

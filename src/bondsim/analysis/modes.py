@@ -72,6 +72,16 @@ class Mode:
         Algebraic multiplicity of the eigenvalue.
     states : tuple of str
         The state names, for reading `shape`.
+
+    Examples
+    --------
+    ``x'' + 2 x' + 4 x = 0``: natural frequency 2 rad/s, damping ratio 0.5.
+
+    >>> from bondsim import LinearSystem
+    >>> mode = modes(LinearSystem([[0.0, 1.0], [-4.0, -2.0]], [[0.0], [1.0]], [[1.0, 0.0]],
+    ...                           [[0.0]]))[0]
+    >>> mode.kind, round(mode.natural_frequency, 12), round(mode.damping_ratio, 12)
+    ('underdamped', 2.0, 0.5)
     """
 
     eigenvalue: complex

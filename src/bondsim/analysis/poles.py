@@ -26,6 +26,15 @@ __all__ = ["poles", "zeros", "dcgain", "characteristic_polynomial"]
 def characteristic_polynomial(lin: LinearSystem) -> sympy.Expr:
     """``det(s I - A)`` as an expanded polynomial in the symbol ``s``.
 
+    Parameters
+    ----------
+    lin : LinearSystem
+        Symbolic or numeric.
+
+    Returns
+    -------
+    sympy.Expr
+
     Examples
     --------
     >>> lin = LinearSystem(sympy.Matrix([[0, 1], [-2, -3]]), [[0], [1]], [[1, 0]], [[0]])

@@ -141,6 +141,20 @@ def controllability_rank(lin: LinearSystem, params: Mapping | None = None,
     Numeric systems use the orthonormal Krylov basis, not the controllability matrix, so
     that the rank does not suffer from the matrix's conditioning.
 
+    Parameters
+    ----------
+    lin : LinearSystem
+    params : mapping, optional
+        Parameter values; with them (or for a numeric system) the rank is decided in
+        floating point.
+    tol : float, optional
+        Singular values below it count as zero (numeric systems; default from the matrix
+        norms).
+
+    Returns
+    -------
+    int
+
     Examples
     --------
     >>> lin = LinearSystem([[-1, 0], [0, -2]], [[1], [0]], [[1, 1]], [[0]])
@@ -157,6 +171,20 @@ def controllability_rank(lin: LinearSystem, params: Mapping | None = None,
 def observability_rank(lin: LinearSystem, params: Mapping | None = None,
                        tol: float | None = None) -> int:
     """Rank of the observability matrix (generic rank when entries hold parameters).
+
+    Parameters
+    ----------
+    lin : LinearSystem
+    params : mapping, optional
+        Parameter values; with them (or for a numeric system) the rank is decided in
+        floating point.
+    tol : float, optional
+        Singular values below it count as zero (numeric systems; default from the matrix
+        norms).
+
+    Returns
+    -------
+    int
 
     Examples
     --------
@@ -175,6 +203,20 @@ def controllable(lin: LinearSystem, params: Mapping | None = None,
                  tol: float | None = None) -> bool:
     """True when the controllability matrix has full rank n.
 
+    Parameters
+    ----------
+    lin : LinearSystem
+    params : mapping, optional
+        Parameter values; with them (or for a numeric system) the rank is decided in
+        floating point.
+    tol : float, optional
+        Singular values below it count as zero (numeric systems; default from the matrix
+        norms).
+
+    Returns
+    -------
+    bool
+
     Examples
     --------
     >>> controllable(LinearSystem([[0, 1], [-2, -3]], [[0], [1]], [[1, 0]], [[0]]))
@@ -187,6 +229,20 @@ def controllable(lin: LinearSystem, params: Mapping | None = None,
 def observable(lin: LinearSystem, params: Mapping | None = None,
                tol: float | None = None) -> bool:
     """True when the observability matrix has full rank n.
+
+    Parameters
+    ----------
+    lin : LinearSystem
+    params : mapping, optional
+        Parameter values; with them (or for a numeric system) the rank is decided in
+        floating point.
+    tol : float, optional
+        Singular values below it count as zero (numeric systems; default from the matrix
+        norms).
+
+    Returns
+    -------
+    bool
 
     Examples
     --------
@@ -280,6 +336,12 @@ class KalmanDecomposition:
         ``T^-1 A T, T^-1 B, C T, D``.
     sizes : tuple of int
         ``(n_co, n_c_not_o, n_not_c_o, n_not_c_not_o)``.
+
+    Examples
+    --------
+    >>> lin = LinearSystem([[-1, 0], [0, -2]], [[1], [0]], [[1, 1]], [[0]])
+    >>> kalman_decomposition(lin).sizes
+    (1, 0, 1, 0)
     """
 
     T: Any

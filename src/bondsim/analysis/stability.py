@@ -49,6 +49,14 @@ class HiddenMode:
         ``w B = 0`` (the combination of states the inputs cannot move). Largest component 1.
     states : tuple of str
         Names of the states in which `direction` has a nonzero component.
+
+    Examples
+    --------
+    The input drives only x0, so the mode -2 of x1 is uncontrollable:
+
+    >>> lin = LinearSystem([[1, 0], [0, -2]], [[1], [0]], [[1, 1]], [[0]])
+    >>> print(stability(lin).uncontrollable[0])
+    eigenvalue -2+0j in x1
     """
 
     eigenvalue: complex
@@ -75,6 +83,13 @@ class Stability:
     poles : tuple of complex
         Poles of the transfer function (eigenvalues of a minimal realization).
     uncontrollable, unobservable : tuple of HiddenMode
+
+    Examples
+    --------
+    >>> lin = LinearSystem([[1, 0], [0, -2]], [[1], [0]], [[1, 1]], [[0]])
+    >>> result = stability(lin)
+    >>> result.internal, result.bibo, len(result.hidden)
+    ('unstable', False, 1)
     """
 
     internal: str

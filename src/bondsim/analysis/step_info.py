@@ -61,6 +61,15 @@ class StepInfo:
     overshoot, undershoot : float
         In percent.
     peak, peak_time : float
+
+    Examples
+    --------
+    A first-order lag ``1 - exp(-t)`` rises from 10 % to 90 % in ``ln 9 = 2.197`` s:
+
+    >>> t = np.linspace(0, 10, 10001)
+    >>> info = step_info(t, 1 - np.exp(-t))
+    >>> round(info.rise_time, 3), round(info["RiseTime"], 3), info.overshoot
+    (2.197, 2.197, 0.0)
     """
 
     rise_time: float
@@ -79,7 +88,18 @@ class StepInfo:
         return getattr(self, name)
 
     def keys(self) -> list[str]:
-        """The MATLAB field names."""
+        """The MATLAB field names.
+
+        Returns
+        -------
+        list of str
+
+        Examples
+        --------
+        >>> t = np.linspace(0, 10, 101)
+        >>> step_info(t, 1 - np.exp(-t)).keys()[:3]
+        ['RiseTime', 'SettlingTime', 'SettlingMin']
+        """
         return list(_MATLAB_NAMES)
 
     def __iter__(self) -> Iterator[str]:
@@ -89,7 +109,18 @@ class StepInfo:
         return len(_MATLAB_NAMES)
 
     def as_dict(self) -> dict[str, float]:
-        """``{MATLAB name: value}``."""
+        """``{MATLAB name: value}``.
+
+        Returns
+        -------
+        dict of str to float
+
+        Examples
+        --------
+        >>> t = np.linspace(0, 10, 10001)
+        >>> round(step_info(t, 1 - np.exp(-t)).as_dict()["SettlingTime"], 2)
+        3.91
+        """
         return {key: getattr(self, name) for key, name in _MATLAB_NAMES.items()}
 
 

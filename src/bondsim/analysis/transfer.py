@@ -99,6 +99,21 @@ def transfer_function(lin: LinearSystem, params: Mapping | None = None) -> sympy
 def to_transfer_function(lin: LinearSystem, params: Mapping | None = None):
     """A numeric `control.TransferFunction` with the system's input and output names.
 
+    Parameters
+    ----------
+    lin : LinearSystem
+    params : mapping, optional
+        Values for the parameters of a symbolic system (defaults otherwise).
+
+    Returns
+    -------
+    control.TransferFunction
+
+    Raises
+    ------
+    MissingDependency
+        Without python-control (``pip install 'bondsim[control]'``).
+
     Examples
     --------
     >>> G = to_transfer_function(LinearSystem([[-2.0]], [[1.0]], [[3.0]], [[0.0]]))
@@ -115,7 +130,19 @@ class ZeroPoleGain:
     """``G(s) = gain * prod(s - z) / prod(s - p)`` of one input-output channel.
 
     Poles and zeros that cancel are removed (the form of the minimal realization of the
-    channel).
+    channel). Unpacks as ``zeros, poles, gain``.
+
+    Parameters
+    ----------
+    zeros, poles : tuple
+        sympy values (exact systems) or complex numbers.
+    gain : sympy.Expr or float
+
+    Examples
+    --------
+    >>> zeros, poles, gain = ZeroPoleGain((-3,), (-1, -2), 2)
+    >>> gain, ZeroPoleGain((-3,), (-1, -2), 2).expression()
+    (2, (2*s + 6)/((s + 1)*(s + 2)))
     """
 
     zeros: tuple
@@ -126,7 +153,17 @@ class ZeroPoleGain:
         return iter((self.zeros, self.poles, self.gain))
 
     def expression(self) -> sympy.Expr:
-        """The rational function in ``s``."""
+        """The rational function in ``s``.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> ZeroPoleGain((), (-1,), 3).expression()
+        3/(s + 1)
+        """
         num = sympy.Mul(*[s - z for z in self.zeros])
         den = sympy.Mul(*[s - p for p in self.poles])
         return self.gain * num / den
@@ -164,6 +201,12 @@ def _numeric_zpk(channel: LinearSystem) -> ZeroPoleGain:
 
 def zpk(lin: LinearSystem, params: Mapping | None = None):
     """Zero-pole-gain form of each channel.
+
+    Parameters
+    ----------
+    lin : LinearSystem
+    params : mapping, optional
+        Values for the parameters of a symbolic system (defaults otherwise).
 
     Returns
     -------
@@ -223,6 +266,12 @@ class FrequencyResponse:
     response : numpy.ndarray
         Complex ``G(jω)``, shape outputs x inputs x frequencies.
     inputs, outputs : tuple of str
+
+    Examples
+    --------
+    >>> data = frequency_response(LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), [1.0])
+    >>> data.response.shape, round(float(data.phase_deg[0]), 6)
+    ((1, 1, 1), -45.0)
     """
 
     omega: np.ndarray
@@ -258,7 +307,26 @@ class FrequencyResponse:
         return iter((self.magnitude, self.phase, self.omega))
 
     def plot(self, **kwargs: Any):
-        """Bode plot (see `bondsim.viz.plots.bode_plot`)."""
+        """Bode plot (see `bondsim.viz.plots.bode_plot`).
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to `bondsim.viz.plots.bode_plot` (``axes``, ``deg``, line options).
+
+        Returns
+        -------
+        tuple of matplotlib.axes.Axes
+            Magnitude axes, phase axes.
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> mag_ax, _ = bode(LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])).plot()
+        >>> mag_ax.get_ylabel()
+        'magnitude [dB]'
+        """
         from ..viz.plots import bode_plot
 
         return bode_plot(self, **kwargs)
@@ -303,6 +371,18 @@ def bode(lin: LinearSystem, omega: Sequence[float] | None = None,
          params: Mapping | None = None) -> FrequencyResponse:
     """Bode data: the same as `frequency_response`; ``.plot()`` draws the Bode plot.
 
+    Parameters
+    ----------
+    lin : LinearSystem
+    omega : sequence of float, optional
+        Frequencies in rad/s (default as in `frequency_response`).
+    params : mapping, optional
+        Values for the parameters of a symbolic system.
+
+    Returns
+    -------
+    FrequencyResponse
+
     Examples
     --------
     >>> data = bode(LinearSystem([[-10.0]], [[10.0]], [[1.0]], [[0.0]]), [10.0])
@@ -314,7 +394,21 @@ def bode(lin: LinearSystem, omega: Sequence[float] | None = None,
 
 @dataclass(frozen=True)
 class PoleZeroMap:
-    """Poles (eigenvalues of A) and invariant zeros; ``.plot()`` draws them in the s-plane."""
+    """Poles (eigenvalues of A) and invariant zeros; ``.plot()`` draws them in the s-plane.
+
+    Unpacks as ``poles, zeros``.
+
+    Parameters
+    ----------
+    poles, zeros : numpy.ndarray
+        Complex.
+
+    Examples
+    --------
+    >>> p, z = PoleZeroMap(np.array([-1 + 0j]), np.array([], complex))
+    >>> p.real, z.size
+    (array([-1.]), 0)
+    """
 
     poles: np.ndarray
     zeros: np.ndarray
@@ -323,7 +417,25 @@ class PoleZeroMap:
         return iter((self.poles, self.zeros))
 
     def plot(self, **kwargs: Any):
-        """Pole-zero plot (see `bondsim.viz.plots.pole_zero_plot`)."""
+        """Pole-zero plot (see `bondsim.viz.plots.pole_zero_plot`).
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to `bondsim.viz.plots.pole_zero_plot` (``ax``, marker options).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> lin = LinearSystem([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[3.0, 2.0]], [[0.0]])
+        >>> pole_zero_map(lin).plot().get_ylabel()
+        'Im s'
+        """
         from ..viz.plots import pole_zero_plot
 
         return pole_zero_plot(self, **kwargs)
@@ -331,6 +443,21 @@ class PoleZeroMap:
 
 def pole_zero_map(lin: LinearSystem, params: Mapping | None = None) -> PoleZeroMap:
     """Numeric poles and zeros for plotting.
+
+    Parameters
+    ----------
+    lin : LinearSystem
+    params : mapping, optional
+        Values for the parameters of a symbolic system (defaults otherwise).
+
+    Returns
+    -------
+    PoleZeroMap
+
+    Raises
+    ------
+    ModelError
+        For a system without states.
 
     Examples
     --------
