@@ -101,3 +101,9 @@ def test_wrong_argument_types_are_type_errors(build, expected):
 def test_gains_must_be_finite(value):
     with pytest.raises(ModelError, match="kp must be finite"):
         PID(value)
+
+
+def test_zero_gains_given_as_floats_add_no_state():
+    """sympy's Float(0.0) compares unequal to 0: a PI from tuned floats has no filter."""
+    assert PID(1.0, 0.0, 0.0).states == []
+    assert [x.name for x in PID(1.0, 2.0, 0.0).states] == ["integral"]

@@ -99,12 +99,12 @@ def PID(kp: Any, ki: Any = 0, kd: Any = 0, derivative_filter: Any = None, input:
     e, u = sympy.Symbol(_name(input, "input")), sympy.Symbol(_name(output, "output"))
     name = _name(name, "name", optional=True)
     states, f, law = [], [], kp * e
-    if ki != 0:
+    if ki.is_zero is not True:  # Float(0.0) != 0 in sympy, so ask is_zero
         xi = sympy.Symbol("integral")
         states.append(xi)
         f.append(e)
         law += ki * xi
-    if kd != 0:
+    if kd.is_zero is not True:
         if derivative_filter is None:
             raise ModelError("PID: a pure derivative kd*s has no state-space form; give "
                              "derivative_filter=T_f (a time constant well below the loop's, "
@@ -121,6 +121,20 @@ def PI(kp: Any, ki: Any, input: str = "e", output: str = "u", name: str | None =
        ) -> System:
     """``u = kp e + ki ∫e dt``; see `PID`.
 
+    Parameters
+    ----------
+    kp, ki : float, str or sympy.Expr
+        Proportional and integral gains (text is parsed safely; its names become parameters).
+    input, output : str
+        Signal names (identifiers).
+    name : str, optional
+        Prefix of the states inside `interconnect`.
+
+    Returns
+    -------
+    System
+        One state ``integral``.
+
     Examples
     --------
     >>> PI(1.0, 2.0).g
@@ -132,6 +146,22 @@ def PI(kp: Any, ki: Any, input: str = "e", output: str = "u", name: str | None =
 def PD(kp: Any, kd: Any, derivative_filter: Any, input: str = "e", output: str = "u",
        name: str | None = "pd") -> System:
     """``u = kp e + kd s/(T_f s + 1) e``; see `PID`.
+
+    Parameters
+    ----------
+    kp, kd : float, str or sympy.Expr
+        Proportional and derivative gains.
+    derivative_filter : float, str or sympy.Expr
+        Time constant ``T_f`` of the derivative's filter.
+    input, output : str
+        Signal names (identifiers).
+    name : str, optional
+        Prefix of the states inside `interconnect`.
+
+    Returns
+    -------
+    System
+        One state ``filter``.
 
     Examples
     --------
@@ -285,6 +315,19 @@ def state_space(lin: LinearSystem, name: str | None = None) -> System:
 def gain(k: Any, input: str = "e", output: str = "u", name: str | None = None) -> System:
     """``output = k * input`` (no states).
 
+    Parameters
+    ----------
+    k : float, str or sympy.Expr
+        The gain.
+    input, output : str
+        Signal names (identifiers).
+    name : str, optional
+        Name of the system.
+
+    Returns
+    -------
+    System
+
     Examples
     --------
     >>> gain(3, "y", "y_m").g
@@ -298,6 +341,24 @@ def gain(k: Any, input: str = "e", output: str = "u", name: str | None = None) -
 def summing_junction(inputs: Sequence[str], output: str = "e", name: str | None = None
                      ) -> System:
     """``output = ± input1 ± input2 ...``; a leading ``-`` on a name subtracts it.
+
+    Parameters
+    ----------
+    inputs : sequence of str
+        Input names, each optionally led by ``+`` or ``-``.
+    output : str
+        Name of the sum.
+    name : str, optional
+        Name of the system.
+
+    Returns
+    -------
+    System
+
+    Raises
+    ------
+    TypeError
+        When `inputs` is not a list of names.
 
     Examples
     --------
@@ -324,6 +385,19 @@ def saturation(lower: Any, upper: Any, input: str = "u_c", output: str = "u",
                name: str | None = None) -> System:
     """``output = min(max(input, lower), upper)`` (no states; slope 1 inside the limits, so
     it linearizes to a unit gain between them).
+
+    Parameters
+    ----------
+    lower, upper : float, str or sympy.Expr
+        The limits.
+    input, output : str
+        Signal names (identifiers).
+    name : str, optional
+        Name of the system.
+
+    Returns
+    -------
+    System
 
     Raises
     ------

@@ -51,8 +51,8 @@ def _as_system(item: Any, index: int) -> System:
         return item
     if isinstance(item, LinearSystem):
         return state_space(item)
-    raise ModelError(f"interconnect: system {index} is a {type(item).__name__}; give System "
-                     "or LinearSystem objects")
+    raise TypeError(f"interconnect: system {index} is a {type(item).__name__}; give System "
+                    "or LinearSystem objects")
 
 
 def _parts(systems: Sequence[Any], auto_prefix: bool) -> list[_Part]:
@@ -402,6 +402,13 @@ def series(*systems: System | LinearSystem, name: str | None = None) -> System:
     """``systems[0]`` then ``systems[1]`` ...: each one's outputs feed the next one's inputs
     in order.
 
+    Parameters
+    ----------
+    *systems : System or LinearSystem
+        At least one; neighbours agree in their numbers of outputs and inputs.
+    name : str, optional
+        Name of the result.
+
     Returns
     -------
     System
@@ -439,6 +446,13 @@ def series(*systems: System | LinearSystem, name: str | None = None) -> System:
 
 def parallel(*systems: System | LinearSystem, name: str | None = None) -> System:
     """The systems side by side: one set of inputs feeds them all, their outputs add.
+
+    Parameters
+    ----------
+    *systems : System or LinearSystem
+        At least one, all with the same numbers of inputs and outputs.
+    name : str, optional
+        Name of the result.
 
     Returns
     -------

@@ -122,6 +122,13 @@ class ReducedObserver:
         The change of coordinates, states x states.
     system : LinearSystem
         States ``z0, z1, ...``, inputs ``[u..., y...]``, outputs ``<state>_est``.
+
+    Examples
+    --------
+    >>> lin = LinearSystem([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
+    >>> obs = reduced_observer(lin, [-3])
+    >>> obs.system.inputs, obs.system.outputs
+    ([u0, y0], [x0_est, x1_est])
     """
 
     L: np.ndarray

@@ -50,6 +50,13 @@ class GainSchedule:
         points x inputs x states.
     states, inputs : tuple of str
         The plant's names.
+
+    Examples
+    --------
+    >>> schedule = GainSchedule("x", np.array([0.0, 1.0]), np.zeros((2, 1)), np.zeros((2, 1)),
+    ...                         np.array([[[1.0]], [[3.0]]]), ("x",), ("u",))
+    >>> schedule.gain(0.25)
+    array([[1.5]])
     """
 
     variable: str
@@ -62,6 +69,15 @@ class GainSchedule:
 
     def gain(self, sigma: float) -> np.ndarray:
         """K interpolated at `sigma` (inputs x states).
+
+        Parameters
+        ----------
+        sigma : float
+            Value of the scheduling variable; held at the end values outside the grid.
+
+        Returns
+        -------
+        numpy.ndarray
 
         Examples
         --------
@@ -86,12 +102,22 @@ class GainSchedule:
             state of the plant, so an input of the same name that `interconnect` connects to
             that state), or any other name (an external input such as a reference).
         name : str, optional
+            Name of the System.
 
         Returns
         -------
         System
             Inputs: the plant's state names (and the scheduling signal if it is not one of
             them); outputs: the plant's input names.
+
+        Examples
+        --------
+        >>> schedule = GainSchedule("x", np.array([0.0, 1.0]), np.zeros((2, 1)),
+        ...                         np.zeros((2, 1)), np.array([[[1.0]], [[3.0]]]), ("x",),
+        ...                         ("u",))
+        >>> law = schedule.controller()
+        >>> law.inputs, law.outputs
+        ([x], [u])
         """
         x = [sympy.Symbol(s) for s in self.states]
         sigma = sympy.Symbol(scheduling or self.variable)

@@ -319,6 +319,13 @@ class IntegralDesign:
     closed_loop : LinearSystem
         Inputs ``[r_<output>..., d_<input>...]`` (references, and disturbances added to the
         plant inputs), the plant's outputs.
+
+    Examples
+    --------
+    >>> design = integral_action(LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]),
+    ...                          poles=[-2, -3])
+    >>> design.augmented.states, design.closed_loop.inputs
+    ([x0, xi_y0], [r_y0, d_u0])
     """
 
     K: np.ndarray

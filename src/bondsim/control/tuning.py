@@ -50,6 +50,13 @@ class PIDTuning:
         Whether every specification is met.
     specifications : dict
         ``{"rise_time": ..., "settling_time": ..., "overshoot": ...}`` as given.
+
+    Examples
+    --------
+    >>> tuned = tune_pid(LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), rise_time=0.5,
+    ...                  structure="pi")
+    >>> tuned.met, tuned.kd, tuned.specifications
+    (True, 0.0, {'rise_time': 0.5})
     """
 
     kp: float
@@ -63,7 +70,26 @@ class PIDTuning:
 
     def controller(self, input: str = "e", output: str = "u", name: str | None = "pid"
                    ) -> System:
-        """The tuned PID as a `System` (needs a derivative filter when ``kd != 0``)."""
+        """The tuned PID as a `System` (needs a derivative filter when ``kd != 0``).
+
+        Parameters
+        ----------
+        input, output : str
+            Signal names.
+        name : str, optional
+            Prefix of the states inside `interconnect`.
+
+        Returns
+        -------
+        System
+
+        Examples
+        --------
+        >>> tuned = tune_pid(LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), rise_time=0.5,
+        ...                  structure="pi")
+        >>> tuned.controller().states
+        [integral]
+        """
         return PID(self.kp, self.ki, self.kd, self.derivative_filter, input=input,
                    output=output, name=name)
 
@@ -329,7 +355,23 @@ class Envelope:
     upper: Bound = None
 
     def bounds(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The lower and upper bounds at the times `t`."""
+        """The lower and upper bounds at the times `t`.
+
+        Parameters
+        ----------
+        t : array_like
+            Times.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Lower and upper bound at each time (``-inf``/``inf`` where unbounded).
+
+        Examples
+        --------
+        >>> Envelope(lower=[(0.0, 0.0), (1.0, 1.0)], upper=2.0).bounds([0.5, 3.0])
+        (array([0.5, 1. ]), array([2., 2.]))
+        """
         t = np.asarray(t, dtype=float)
         return _bound(self.lower, t, -np.inf), _bound(self.upper, t, np.inf)
 
@@ -340,7 +382,35 @@ class Envelope:
              ) -> Envelope:
         """The step-response envelope of Simulink's Check Step Response Characteristics:
         at least `rise` of the way by `rise_time`, at most `overshoot` percent above, within
-        ``settling_threshold`` of `final` after `settling_time` (times from `t0`)."""
+        ``settling_threshold`` of `final` after `settling_time` (times from `t0`).
+
+        Parameters
+        ----------
+        final : float
+            The value the step goes to.
+        rise_time, settling_time : float, optional
+            Bounds in seconds after `t0` (None: no such bound).
+        overshoot : float
+            Percent of the step above `final`.
+        rise : float
+            Fraction of the step reached by `rise_time`.
+        settling_threshold : float
+            Settling band as a fraction of the step.
+        t0 : float
+            Time of the step.
+        initial : float
+            The value before the step.
+
+        Returns
+        -------
+        Envelope
+
+        Examples
+        --------
+        >>> lower, upper = Envelope.step(rise_time=1.0, overshoot=20).bounds([0.5, 2.0])
+        >>> lower, upper
+        (array([-inf,  0.9]), array([1.2, 1.2]))
+        """
         span = final - initial
         eps = 1e-9
 
@@ -379,6 +449,16 @@ class ResponseOptimization:
         The simulation with the tuned values.
     evaluations : int
         Simulations run.
+
+    Examples
+    --------
+    >>> import sympy
+    >>> x, r, k = sympy.symbols("x r k")
+    >>> opt = optimize_response(System([x], [k * (r - x)], inputs=[r]), {"k": (1.0, 0.1, 50.0)},
+    ...                         {"x": Envelope(lower=[(0.5, 0.0), (0.5, 0.9)])}, 1.0,
+    ...                         inputs={"r": 1.0})
+    >>> opt.met, opt.cost, opt.evaluations > 1
+    (True, 0.0, True)
     """
 
     params: dict
