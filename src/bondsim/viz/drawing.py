@@ -60,7 +60,27 @@ def _is_sensor(element: Any) -> bool:
 
 @dataclass(frozen=True)
 class NodeShape:
-    """An element: label ``KIND:name`` centred at (x, y) in a box of `width` x `height`."""
+    """An element: label ``KIND:name`` centred at (x, y) in a box of `width` x `height`.
+
+    Attributes
+    ----------
+    name, kind, label : str
+        The element's name, kind (``"I"``, ``"1"``, ...) and ``KIND:name`` label.
+    x, y : float
+        Centre in pixels, y down.
+    width, height : float
+        Size of the label's box.
+    classes : tuple of str
+        ``"derivative"`` (storage in derivative causality), ``"algebraic-loop"``.
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> drawing = draw(BondGraph.from_text("Se:F -> 1:v\\n1:v -> I:m"), engine="layered")
+    >>> node = drawing.nodes["m"]
+    >>> node.label, node.classes
+    ('I:m', ())
+    """
 
     name: str
     kind: str
@@ -78,12 +98,27 @@ class BondShape:
 
     Attributes
     ----------
+    number : int
+        The bond's number (1-based, in the order bonds were added).
+    tail, head : str
+        Names of the elements at its two ends.
+    start, end : point
+        Where the drawn line begins and ends (at the boxes' edges).
     stroke : {"head", "tail"} or None
         The end with the causal stroke; None when causality could not be assigned.
     stroke_line : pair of points or None
     arrow : pair of points
         The half arrow's barb, from `end` back to its side.
     number_at : point
+        Where the bond's number is written.
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> drawing = draw(BondGraph.from_text("Se:F -> 1:v\\n1:v -> I:m"), engine="layered")
+    >>> bond = drawing.bonds[1]
+    >>> bond.tail, bond.head, bond.stroke
+    ('v', 'm', 'head')
     """
 
     number: int
@@ -99,7 +134,25 @@ class BondShape:
 
 @dataclass(frozen=True)
 class SignalShape:
-    """A sensor's signal: a dashed line with a full arrow from `target` to `sensor`."""
+    """A sensor's signal: a dashed line with a full arrow from `target` to `sensor`.
+
+    Attributes
+    ----------
+    sensor, target : str
+        The sensor's name and the element or junction it reads.
+    start, end : point
+        The line's ends.
+    arrow : three points
+        The arrow head at `end`.
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> bg = BondGraph.from_text("Se:F -> 1:v\\n1:v -> I:m\\n1:v -> Df:speed")
+    >>> signal = draw(bg, engine="layered").signals[0]
+    >>> signal.sensor, signal.target
+    ('speed', 'v')
+    """
 
     sensor: str
     target: str
@@ -111,6 +164,21 @@ class SignalShape:
 @dataclass(frozen=True)
 class Drawing:
     """The geometry of a bond-graph drawing (pixels, y down), and its SVG and PNG forms.
+
+    Made by `draw`.
+
+    Parameters
+    ----------
+    nodes : dict of str to NodeShape
+        The elements by name.
+    bonds : tuple of BondShape
+    signals : tuple of SignalShape
+    width, height : float
+        Size in pixels.
+    title : str, optional
+        Written above the graph (the bond graph's name).
+    note : str, optional
+        Written below it, e.g. why there are no causal strokes.
 
     Examples
     --------
@@ -132,7 +200,19 @@ class Drawing:
     note: str = ""
 
     def svg(self) -> str:
-        """The drawing as an SVG document (text)."""
+        """The drawing as an SVG document (text).
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> svg = draw(BondGraph.from_text("Se:F -> I:m"), engine="layered").svg()
+        >>> svg.startswith("<svg"), stroke_ends(svg)
+        (True, {1: 'head'})
+        """
         return _svg(self)
 
     def _repr_svg_(self) -> str:
@@ -141,10 +221,33 @@ class Drawing:
     def save(self, path: str | PathLike, dpi: float = 150) -> Path:
         """Write ``.svg`` or ``.png`` (by the suffix); returns the path.
 
+        Parameters
+        ----------
+        path : str or path-like
+            File name ending in ``.svg`` or ``.png``.
+        dpi : float, optional
+            Resolution of a PNG.
+
+        Returns
+        -------
+        pathlib.Path
+
         Raises
         ------
         ModelError
-            For another suffix, or PNG without matplotlib.
+            For another suffix.
+        MissingDependency
+            For a PNG without matplotlib.
+
+        Examples
+        --------
+        >>> import tempfile, pathlib
+        >>> from bondsim import BondGraph
+        >>> drawing = draw(BondGraph.from_text("Se:F -> I:m"), engine="layered")
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     path = drawing.save(pathlib.Path(folder) / "force.svg")
+        ...     path.read_text().startswith("<svg")
+        True
         """
         path = Path(path)
         suffix = path.suffix.lower()
@@ -157,7 +260,34 @@ class Drawing:
         return path
 
     def png(self, path: str | PathLike, dpi: float = 150) -> Path:
-        """Render with matplotlib (the ``[plot]`` extra) into a PNG file."""
+        """Render with matplotlib (the ``[plot]`` extra) into a PNG file.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write.
+        dpi : float, optional
+            Resolution.
+
+        Returns
+        -------
+        pathlib.Path
+
+        Raises
+        ------
+        MissingDependency
+            Without matplotlib.
+
+        Examples
+        --------
+        >>> import tempfile, pathlib
+        >>> from bondsim import BondGraph
+        >>> drawing = draw(BondGraph.from_text("Se:F -> I:m"), engine="layered")
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     path = drawing.png(pathlib.Path(folder) / "force.png", dpi=50)
+        ...     path.read_bytes()[:4]
+        b'\\x89PNG'
+        """
         _png(self, Path(path), dpi)
         return Path(path)
 
@@ -605,6 +735,15 @@ def _png(d: Drawing, path: Path, dpi: float) -> None:
 
 def stroke_ends(svg: str) -> dict[int, str]:
     """Bond number -> ``head``/``tail`` (or ``none``) read back from a drawing's SVG.
+
+    Parameters
+    ----------
+    svg : str
+        An SVG document made by `Drawing.svg`.
+
+    Returns
+    -------
+    dict of int to str
 
     Examples
     --------
