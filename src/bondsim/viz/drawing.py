@@ -325,8 +325,15 @@ def layout(graph: BondGraph, engine: str = "auto") -> dict[str, Point]:
         ``dot`` runs graphviz (it must be installed); ``layered`` is the pure-Python layout;
         ``auto`` uses dot when it is found on the PATH.
 
+    Returns
+    -------
+    dict of str to (float, float)
+        Element name -> centre.
+
     Raises
     ------
+    TypeError
+        When `graph` is not a bond graph.
     ModelError
         For an unknown engine, or ``dot`` asked for but missing or failing.
 
