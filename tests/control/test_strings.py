@@ -107,3 +107,15 @@ def test_zero_gains_given_as_floats_add_no_state():
     """sympy's Float(0.0) compares unequal to 0: a PI from tuned floats has no filter."""
     assert PID(1.0, 0.0, 0.0).states == []
     assert [x.name for x in PID(1.0, 2.0, 0.0).states] == ["integral"]
+
+
+def test_a_scheduling_signal_name_must_be_an_identifier(payload):
+    import numpy as np
+
+    from bondsim.control.scheduling import GainSchedule
+
+    schedule = GainSchedule("x", np.array([0.0, 1.0]), np.zeros((2, 1)), np.zeros((2, 1)),
+                            np.array([[[1.0]], [[3.0]]]), ("x",), ("u",))
+    with pytest.raises(ModelError, match="is not a valid name"):
+        schedule.controller(scheduling=payload)
+    assert [u.name for u in schedule.controller(scheduling="r").inputs] == ["x", "r"]

@@ -17,6 +17,7 @@ import sympy
 from ..core.errors import ModelError
 from ..core.symbols import resolve_values
 from ..core.system import LinearSystem, System
+from .controllers import _name
 
 __all__ = ["GainSchedule", "gain_schedule"]
 
@@ -120,7 +121,7 @@ class GainSchedule:
         ([x], [u])
         """
         x = [sympy.Symbol(s) for s in self.states]
-        sigma = sympy.Symbol(scheduling or self.variable)
+        sigma = sympy.Symbol(_name(scheduling, "scheduling", optional=True) or self.variable)
         inputs = x + ([sigma] if sigma not in x else [])
         law = []
         for i in range(len(self.inputs)):
