@@ -184,3 +184,16 @@ def test_numeric_zeros_of_larger_systems_agree_with_python_control():
     # a generic tall or wide system has no invariant zeros at all
     assert zeros(LinearSystem(A, B[:, :2], C, np.zeros((3, 2)))).size == 0
     assert zeros(LinearSystem(A, B, C[:2], np.zeros((2, 3)))).size == 0
+
+
+def test_a_long_chain_of_lags_is_derived_from_characteristic_polynomials():
+    """1/(s + 1)^30 in controllable canonical form: the transfer function comes back exactly
+    (det(sI - A) is the characteristic polynomial of A; the determinant of the polynomial
+    matrix sI - A took minutes at this size)."""
+    from bondsim.control import transfer_function_system
+
+    s = sympy.Symbol("s")
+    lin = transfer_function_system("1/(s + 1)^30").linearize()
+    G = transfer_function(lin)[0, 0]
+    num, den = sympy.fraction(G)
+    assert num == 1 and sympy.expand(den - (s + 1) ** 30) == 0

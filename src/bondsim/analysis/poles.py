@@ -17,7 +17,14 @@ import sympy
 from .. import config
 from ..core.errors import ModelError
 from ..core.system import LinearSystem
-from .arithmetic import as_linear_system, float_matrices, is_exact, numeric_system, s
+from .arithmetic import (
+    as_linear_system,
+    det_s_minus,
+    float_matrices,
+    is_exact,
+    numeric_system,
+    s,
+)
 
 __all__ = ["poles", "zeros", "dcgain", "characteristic_polynomial"]
 
@@ -42,9 +49,7 @@ def characteristic_polynomial(lin: LinearSystem) -> sympy.Expr:
     s**2 + 3*s + 2
     """
     lin = as_linear_system(lin, "characteristic_polynomial")
-    A = sympy.Matrix(lin.A)
-    n = A.shape[0]
-    return sympy.expand((s * sympy.eye(n) - A).det(method="berkowitz"))
+    return det_s_minus(sympy.Matrix(lin.A))
 
 
 def _roots(poly: sympy.Expr, what: str) -> list[sympy.Expr]:

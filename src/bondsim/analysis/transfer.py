@@ -14,7 +14,14 @@ import sympy
 from ..core.errors import ModelError, optional_import
 from ..core.expressions import as_expression
 from ..core.system import LinearSystem
-from .arithmetic import as_linear_system, float_matrices, is_exact, numeric_system, s
+from .arithmetic import (
+    as_linear_system,
+    det_s_minus,
+    float_matrices,
+    is_exact,
+    numeric_system,
+    s,
+)
 
 __all__ = [
     "s",
@@ -83,13 +90,12 @@ def transfer_function(lin: LinearSystem, params: Mapping | None = None) -> sympy
         A, B, C, D = (M.xreplace({k: as_expression(v) for k, v in values.items()})
                       for M in (A, B, C, D))
     n = A.shape[0]
-    sI_A = s * sympy.eye(n) - A
-    det = sympy.expand(sI_A.det(method="berkowitz")) if n else sympy.Integer(1)
+    det = det_s_minus(A)
     G = sympy.zeros(C.rows, B.cols)
     for i in range(C.rows):
         for j in range(B.cols):
-            if n:
-                perturbed = sympy.expand((sI_A + B[:, j] * C[i, :]).det(method="berkowitz"))
+            if n:  # det(sI - A + b c) = det(sI - (A - b c))
+                perturbed = det_s_minus(A - B[:, j] * C[i, :])
                 G[i, j] = _rational((perturbed - det) / det + D[i, j])
             else:
                 G[i, j] = D[i, j]
