@@ -192,8 +192,8 @@ def test_a_long_chain_of_lags_is_derived_from_characteristic_polynomials():
     matrix sI - A took minutes at this size)."""
     from bondsim.control import transfer_function_system
 
-    s = sympy.Symbol("s")
+    s = sp.Symbol("s")
     lin = transfer_function_system("1/(s + 1)^30").linearize()
     G = transfer_function(lin)[0, 0]
-    num, den = sympy.fraction(G)
-    assert num == 1 and sympy.expand(den - (s + 1) ** 30) == 0
+    num, den = sp.fraction(G)
+    assert num == 1 and sp.expand(den - (s + 1) ** 30) == 0
