@@ -98,3 +98,13 @@ def test_without_python_control_the_extra_is_named(no_control, design):
 def test_wrong_argument_types_are_type_errors(design, message):
     with pytest.raises(TypeError, match=message):
         design()
+
+
+@pytest.mark.parametrize("design, message", [
+    (lambda: lqr(INTEGRATOR, np.nan, 1), "lqr: Q has entries that are NaN or infinite"),
+    (lambda: lqr(INTEGRATOR, [[1.0, 0.0]], 1), r"lqr: Q has shape \(1, 2\), expected \(1, 1\)"),
+    (lambda: reference_gain(INTEGRATOR, [[np.inf]]), "K has entries that are NaN or infinite"),
+])
+def test_gains_and_weights_must_be_finite_and_of_the_right_shape(design, message):
+    with pytest.raises(ModelError, match=message):
+        design()

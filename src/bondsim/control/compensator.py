@@ -7,9 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from ..core.errors import ModelError
 from ..core.system import LinearSystem
-from .feasibility import numeric_linear
+from .feasibility import gain_matrix, numeric_linear
 
 __all__ = ["compensator"]
 
@@ -57,14 +56,8 @@ def compensator(lin: LinearSystem, K: Any, L: Any, params: Mapping[Any, Any] | N
     num = numeric_linear(lin, params, "compensator")
     A, B, C, D = (np.asarray(M, dtype=float) for M in num)
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
-    K = np.atleast_2d(np.asarray(K, dtype=float))
-    L = np.atleast_2d(np.asarray(L, dtype=float))
-    if K.shape != (m, n):
-        raise ModelError(f"compensator: K has shape {K.shape}, expected {(m, n)} "
-                         "(inputs x states)")
-    if L.shape != (n, p):
-        raise ModelError(f"compensator: L has shape {L.shape}, expected {(n, p)} "
-                         "(states x outputs)")
+    K = gain_matrix(K, (m, n), "K", "compensator", "inputs x states")
+    L = gain_matrix(L, (n, p), "L", "compensator", "states x outputs")
     return LinearSystem(A - B @ K - L @ C + L @ D @ K, L, -K, np.zeros((m, p)),
                         states=[f"{x.name}_hat" for x in num.states], inputs=num.outputs,
                         outputs=num.inputs)

@@ -15,7 +15,8 @@ import numpy as np
 from ..core.errors import DesignError, ModelError
 from ..core.system import LinearSystem, System
 
-__all__ = ["numeric_linear", "require_controllable", "require_observable", "check_poles"]
+__all__ = ["numeric_linear", "require_controllable", "require_observable", "check_poles",
+           "gain_matrix"]
 
 
 def numeric_linear(lin: Any, params: Mapping[Any, Any] | None, what: str) -> LinearSystem:
@@ -148,6 +149,57 @@ def require_observable(lin: LinearSystem, what: str, detectable: bool = False) -
         raise DesignError(f"{what}: the outputs [{outputs}] do not see the unobservable "
                          f"mode(s) {_describe(modes)}; no observer can place that pole "
                          "(measure more outputs)")
+
+
+def gain_matrix(value: Any, shape: tuple[int, int], name: str, what: str, meaning: str = ""
+                ) -> np.ndarray:
+    """A gain or weight matrix as a finite float array of the expected shape.
+
+    Parameters
+    ----------
+    value : array_like
+        The matrix as given (a scalar or a 1-D array is taken as one row).
+    shape : tuple of int
+        Rows and columns expected.
+    name : str
+        The argument's name, e.g. ``"K"``, for the message.
+    what : str
+        The function asking, for the message.
+    meaning : str, optional
+        What the rows and columns are, e.g. ``"inputs x states"``, for the message.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    TypeError
+        For entries that are not numbers.
+    ModelError
+        For a wrong shape, or entries that are NaN or infinite.
+
+    Examples
+    --------
+    >>> gain_matrix([2.0, 3.0], (1, 2), "K", "state_feedback")
+    array([[2., 3.]])
+    >>> try:
+    ...     gain_matrix([[1.0]], (1, 2), "K", "state_feedback")
+    ... except ModelError as error:
+    ...     print(error)
+    state_feedback: K has shape (1, 1), expected (1, 2)
+    """
+    try:
+        matrix = np.atleast_2d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        raise TypeError(f"{what}: {name} must be a matrix of numbers, got {value!r}") from None
+    if matrix.shape != tuple(shape):
+        raise ModelError(f"{what}: {name} has shape {matrix.shape}, expected {tuple(shape)}"
+                         + (f" ({meaning})" if meaning else ""))
+    if not np.all(np.isfinite(matrix)):
+        raise ModelError(f"{what}: {name} has entries that are NaN or infinite: "
+                         f"{matrix.tolist()}")
+    return matrix
 
 
 def check_poles(poles: Any, n: int, what: str) -> np.ndarray:

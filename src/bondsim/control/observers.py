@@ -16,9 +16,9 @@ import numpy as np
 import scipy.linalg
 import sympy
 
-from ..core.errors import DesignError, ModelError
+from ..core.errors import DesignError
 from ..core.system import LinearSystem
-from .feasibility import check_poles, numeric_linear, require_observable
+from .feasibility import check_poles, gain_matrix, numeric_linear, require_observable
 from .statefeedback import place
 
 __all__ = ["observer", "observer_system", "ReducedObserver", "reduced_observer"]
@@ -96,9 +96,7 @@ def observer_system(lin: LinearSystem, L: Any, params: Mapping[Any, Any] | None 
     num = numeric_linear(lin, params, "observer_system")
     A, B, C, D = (np.asarray(M, dtype=float) for M in num)
     n, p = A.shape[0], C.shape[0]
-    L = np.atleast_2d(np.asarray(L, dtype=float))
-    if L.shape != (n, p):
-        raise ModelError(f"L has shape {L.shape}, expected {(n, p)} (states x outputs)")
+    L = gain_matrix(L, (n, p), "L", "observer_system", "states x outputs")
     return LinearSystem(A - L @ C, np.hstack([B - L @ D, L]), np.eye(n),
                         np.zeros((n, B.shape[1] + p)),
                         states=[f"{x.name}_hat" for x in num.states],

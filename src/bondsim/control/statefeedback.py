@@ -16,7 +16,7 @@ import sympy
 
 from ..core.errors import DesignError, ModelError, optional_import
 from ..core.system import LinearSystem
-from .feasibility import check_poles, numeric_linear, require_controllable
+from .feasibility import check_poles, gain_matrix, numeric_linear, require_controllable
 
 __all__ = ["place", "acker", "lqr", "reference_gain", "state_feedback", "IntegralDesign",
            "integral_action"]
@@ -196,9 +196,7 @@ def _weight(W: Any, size: int, name: str) -> np.ndarray:
         W = W * np.eye(size)
     elif W.ndim == 1:
         W = np.diag(W)
-    if W.shape != (size, size):
-        raise ModelError(f"lqr: {name} has shape {W.shape}, expected {(size, size)}")
-    return W
+    return gain_matrix(W, (size, size), name, "lqr")
 
 
 def _closed_dcgain(A, B, C, D, K) -> np.ndarray:
@@ -243,19 +241,12 @@ def reference_gain(lin: LinearSystem, K: Any, params: Mapping[Any, Any] | None =
     """
     num = numeric_linear(lin, params, "reference_gain")
     A, B, C, D = _matrices(num)
-    K = _gain(K, B.shape[1], A.shape[0], "K")
+    K = gain_matrix(K, (B.shape[1], A.shape[0]), "K", "reference_gain", "inputs x states")
     G0 = _closed_dcgain(A, B, C, D, K)
     if np.linalg.matrix_rank(G0) < min(G0.shape):
         raise DesignError("reference_gain: the loop closed by K has a zero at s = 0 (DC gain "
                          f"{G0.tolist()} is singular); the outputs cannot track a constant")
     return np.linalg.inv(G0) if G0.shape[0] == G0.shape[1] else np.linalg.pinv(G0)
-
-
-def _gain(K: Any, rows: int, cols: int, name: str) -> np.ndarray:
-    K = np.atleast_2d(np.asarray(K, dtype=float))
-    if K.shape != (rows, cols):
-        raise ModelError(f"{name} has shape {K.shape}, expected {(rows, cols)}")
-    return K
 
 
 def state_feedback(lin: LinearSystem, K: Any, N: Any = None,
@@ -288,13 +279,12 @@ def state_feedback(lin: LinearSystem, K: Any, N: Any = None,
     num = numeric_linear(lin, params, "state_feedback")
     A, B, C, D = _matrices(num)
     m, n = B.shape[1], A.shape[0]
-    K = _gain(K, m, n, "K")
+    K = gain_matrix(K, (m, n), "K", "state_feedback", "inputs x states")
     if N is None:
         N, inputs = np.eye(m), num.inputs
     else:
-        N = np.atleast_2d(np.asarray(N, dtype=float))
-        if N.shape[0] != m:
-            raise ModelError(f"N has {N.shape[0]} rows, expected {m} (one per input)")
+        N = gain_matrix(N, (m, np.shape(np.atleast_2d(N))[1]), "N", "state_feedback",
+                        "inputs x references")
         inputs = ([sympy.Symbol(f"r_{y.name}") for y in num.outputs]
                   if N.shape[1] == len(num.outputs) else
                   [sympy.Symbol(f"r{i}") for i in range(N.shape[1])])
