@@ -438,16 +438,23 @@ def code_from_string_violations(source: Source) -> list[str]:
     return out
 
 
-CHECKS = {
+# Checks over the whole package, and checks whose violations each belong to one file (run per
+# part, so that each part's state shows: `[no code from strings-control]`).
+PACKAGE_CHECKS = {
     "every part has a layer": unclassified_parts,
+    "no import cycle at load time": load_time_cycles,
+    "no import cycle counting lazy imports": lazy_cycles,
+}
+FILE_CHECKS = {
     "core imports no front end or back end": core_violations,
     "dynamic imports only in the listed functions": dynamic_import_violations,
     "front ends import no back end": front_end_violations,
-    "no import cycle at load time": load_time_cycles,
-    "no import cycle counting lazy imports": lazy_cycles,
     "no private name across parts": private_name_violations,
     "no code from strings": code_from_string_violations,
 }
+PARTS = sorted({path.parts[0] if len(path.parts) > 1 else path.stem
+                for path in (f.relative_to(SRC) for f in SRC.rglob("*.py"))} - {"__init__"}
+               | {"bondsim"})
 
 
 def _file_and_line(violation: str) -> tuple[str, int]:
@@ -456,10 +463,11 @@ def _file_and_line(violation: str) -> tuple[str, int]:
     return path, int(line) if line.isdigit() else 0
 
 
-def _file_and_line(violation: str) -> tuple[str, int]:
-    path, _, rest = violation.partition(":")
-    line = rest.partition(":")[0].partition(" ")[0]
-    return path, int(line) if line.isdigit() else 0
+def _part_of(violation: str) -> str:
+    path = Path(_file_and_line(violation)[0])
+    if len(path.parts) > 1:
+        return path.parts[0]
+    return "bondsim" if path.stem == "__init__" else path.stem
 
 
 @pytest.fixture(scope="module")
@@ -467,10 +475,23 @@ def source() -> Source:
     return Source.read(SRC)
 
 
-@pytest.mark.parametrize("check", list(CHECKS), ids=list(CHECKS))
-def test_the_source_keeps_the_rule(source, check):
-    violations = sorted(set(CHECKS[check](source)), key=_file_and_line)
+@pytest.fixture(scope="module")
+def file_violations(source) -> dict[str, list[str]]:
+    return {check: sorted(set(run(source)), key=_file_and_line)
+            for check, run in FILE_CHECKS.items()}
+
+
+@pytest.mark.parametrize("check", list(PACKAGE_CHECKS), ids=list(PACKAGE_CHECKS))
+def test_the_package_keeps_the_rule(source, check):
+    violations = PACKAGE_CHECKS[check](source)
     assert not violations, f"{check}:\n" + "\n".join(violations)
+
+
+@pytest.mark.parametrize("part", PARTS)
+@pytest.mark.parametrize("check", list(FILE_CHECKS), ids=list(FILE_CHECKS))
+def test_each_part_keeps_the_rule(file_violations, check, part):
+    violations = [v for v in file_violations[check] if _part_of(v) == part]
+    assert not violations, f"{check}, in {part}:\n" + "\n".join(violations)
 
 
 # --- the checks themselves, on a small made-up package -----------------------------------------
