@@ -23,12 +23,21 @@ T = m * x_dot**2 / 2
     (dict(T=[Spring(k, x)]), "Spring cannot go in T="),
     (dict(T=[PointMass(m, x=x)], V=[Damper("b", x)]), "dissipation= takes dampers"),
     (dict(T=T, forces=[Force((F, 0), x)], inputs=["F"]), "2 component"),
-    (dict(T="m*x_dot**2"), "must be a sympy expression"),
     (dict(T=T, inputs=["x"]), "input 'x' is also a coordinate"),
 ])
 def test_model_errors(kwargs, message):
     with pytest.raises(ModelError, match=message):
         lagrangian([x], **kwargs)
+
+
+def test_wrong_argument_types_are_type_errors():
+    """Text is no expression here (a string for T is refused, never evaluated)."""
+    with pytest.raises(TypeError, match="must be a sympy expression"):
+        lagrangian([x], T="m*x_dot**2")
+    with pytest.raises(TypeError, match="must be a scalar expression"):
+        lagrangian([x], T=sp.Matrix([T]))
+    with pytest.raises(TypeError, match="mass must be a number, a name or a sympy expression"):
+        PointMass([1.0], x=x)
 
 
 @pytest.mark.parametrize("coordinates, message", [

@@ -75,7 +75,7 @@ def as_expression(value: Any, what: str) -> sympy.Expr:
         expr = expressions.as_expression(value)
         if isinstance(expr, sympy.Expr):
             return plain(expr)
-    raise ModelError(f"{what} must be a number, a name or a sympy expression, got {value!r}")
+    raise TypeError(f"{what} must be a number, a name or a sympy expression, got {value!r}")
 
 
 class Coordinates:
@@ -174,13 +174,13 @@ class Coordinates:
     def rewrite(self, expr: Any, what: str) -> sympy.Expr:
         """`expr` in plain symbols: functions of time and their derivatives replaced."""
         if isinstance(expr, str):
-            raise ModelError(f"{what} must be a sympy expression or a number, got {expr!r}")
+            raise TypeError(f"{what} must be a sympy expression or a number, got {expr!r}")
         try:
             expr = expressions.as_expression(expr)
         except sympy.SympifyError:
-            raise ModelError(f"{what} must be a sympy expression, got {expr!r}") from None
-        if not isinstance(expr, sympy.Expr):
-            raise ModelError(f"{what} must be a scalar expression, got {expr!r}")
+            raise TypeError(f"{what} must be a sympy expression, got {expr!r}") from None
+        if not isinstance(expr, sympy.Expr) or expr.is_Matrix:
+            raise TypeError(f"{what} must be a scalar expression, got {expr!r}")
         if self._replace:
             derivatives = {k: v for k, v in self._replace.items()
                            if isinstance(k, sympy.Derivative)}
