@@ -36,8 +36,8 @@ def test_wrong_argument_types_are_type_errors():
         lagrangian([x], T="m*x_dot**2")
     with pytest.raises(TypeError, match="must be a scalar expression"):
         lagrangian([x], T=sp.Matrix([T]))
-    with pytest.raises(TypeError, match="mass must be a number, a name or a sympy expression"):
-        PointMass([1.0], x=x)
+    with pytest.raises(TypeError, match="the mass of a PointMass must be a number, a name"):
+        lagrangian([x], T=[PointMass([1.0], x=x)])
 
 
 @pytest.mark.parametrize("coordinates, message", [
