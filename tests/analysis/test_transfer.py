@@ -197,3 +197,20 @@ def test_a_long_chain_of_lags_is_derived_from_characteristic_polynomials():
     G = transfer_function(lin)[0, 0]
     num, den = sp.fraction(G)
     assert num == 1 and sp.expand(den - (s + 1) ** 30) == 0
+
+
+def test_frequency_response_at_a_pole_on_the_imaginary_axis_names_it():
+    """1/s at ω = 0 and 1/(s² + 4) at ω = 2 have no finite value."""
+    from bondsim.analysis import frequency_response
+
+    integrator = LinearSystem([[0.0]], [[1.0]], [[1.0]], [[0.0]])
+    with pytest.raises(ModelError, match="leave ω = 0 out of omega"):
+        frequency_response(integrator, [0.0, 1.0])
+    oscillator = LinearSystem([[0.0, 1.0], [-4.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
+    with pytest.raises(ModelError, match="leave ω = 2 out of omega"):
+        frequency_response(oscillator, [2.0])
+    assert abs(frequency_response(oscillator, [1.0]).magnitude[0] - 1 / 3) < 1e-12
+    with pytest.raises(ModelError, match="must be finite"):
+        frequency_response(integrator, [np.nan])
+    with pytest.raises(TypeError, match="omega must be numbers"):
+        frequency_response(integrator, ["fast"])

@@ -354,6 +354,13 @@ def frequency_response(lin: LinearSystem, omega: Sequence[float] | None = None,
     -------
     FrequencyResponse
 
+    Raises
+    ------
+    TypeError
+        For frequencies that are not numbers.
+    ModelError
+        For a frequency that is not finite or is a pole on the imaginary axis.
+
     Examples
     --------
     >>> lin = LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
@@ -363,14 +370,31 @@ def frequency_response(lin: LinearSystem, omega: Sequence[float] | None = None,
     """
     num = numeric_system(lin, params, "frequency_response")
     A, B, C, D = float_matrices(num)
-    w = _default_omega(num) if omega is None else np.atleast_1d(np.asarray(omega, dtype=float))
+    w = _default_omega(num) if omega is None else _frequencies(omega)
     n = A.shape[0]
     out = np.empty((C.shape[0], B.shape[1], w.size), dtype=complex)
     for k, wk in enumerate(w):
-        X = np.linalg.solve(1j * wk * np.eye(n) - A, B) if n else np.zeros((0, B.shape[1]))
+        try:
+            X = np.linalg.solve(1j * wk * np.eye(n) - A, B) if n else np.zeros((0, B.shape[1]))
+        except np.linalg.LinAlgError:
+            raise ModelError(f"frequency_response: jω = {1j * wk:g} is an eigenvalue of A (a "
+                             f"pole on the imaginary axis, where |G| is infinite); leave ω = "
+                             f"{wk:g} out of omega") from None
         out[:, :, k] = C @ X + D
     return FrequencyResponse(w, out, tuple(x.name for x in num.inputs),
                              tuple(x.name for x in num.outputs))
+
+
+def _frequencies(omega: Any) -> np.ndarray:
+    try:
+        w = np.atleast_1d(np.asarray(omega, dtype=float)).ravel()
+    except (TypeError, ValueError):
+        raise TypeError(f"frequency_response: omega must be numbers (rad/s), got {omega!r}"
+                        ) from None
+    if not np.all(np.isfinite(w)):
+        raise ModelError(f"frequency_response: every frequency must be finite, got "
+                         f"{w[~np.isfinite(w)][:3].tolist()}")
+    return w
 
 
 def bode(lin: LinearSystem, omega: Sequence[float] | None = None,
