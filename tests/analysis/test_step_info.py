@@ -126,3 +126,10 @@ def test_error_paths():
         step_info(t, t[:-1])
     with pytest.raises(TypeError):
         step_info(t, t, SettlingTimeThreshold=0.1)
+
+
+def test_wrong_types_are_type_errors():
+    with pytest.raises(TypeError, match="arrays of numbers"):
+        step_info(["a", "b"], [0.0, 1.0])
+    with pytest.raises(ModelError, match="0 samples along time but t has 2"):
+        step_info([0.0, 1.0], 1.0)

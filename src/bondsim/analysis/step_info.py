@@ -248,10 +248,15 @@ def step_info(
         raise ModelError(f"rise_time_limits must satisfy 0 <= low < high <= 1, got {lo}, {hi}")
     if not 0 < settling_threshold < 1:
         raise ModelError(f"settling_threshold must be between 0 and 1, got {settling_threshold}")
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if t.ndim != 1 or y.shape[-1] != t.size:
-        raise ModelError(f"y has {y.shape[-1]} samples along time but t has {t.size}")
+    try:
+        t = np.asarray(t, dtype=float)
+        y = np.asarray(y, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError("step_info needs t and y as arrays of numbers (y samples along the "
+                        "last axis)") from None
+    if t.ndim != 1 or y.ndim == 0 or y.shape[-1] != t.size:
+        raise ModelError(f"y has {y.shape[-1] if y.ndim else 0} samples along time but t has "
+                         f"{t.size}")
     if y.ndim > 1:
         return [step_info(t, row, y_final, settling_threshold, rise_time_limits, definition,
                           y_initial) for row in y]
