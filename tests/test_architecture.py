@@ -323,8 +323,6 @@ def front_end_violations(source: Source) -> list[str]:
         if layer(source.part(arrow.source)) != "front end":
             continue
         target = layer(source.part(arrow.target))
-        if target == "façade":
-            out.append(f"{arrow} (a front end imports no façade: it would load every back end)")
         if target != "back end" or arrow.type_checking:
             continue
         allowed = FRONT_END_DELEGATIONS.get((arrow.path, arrow.function or ""))
@@ -336,6 +334,14 @@ def front_end_violations(source: Source) -> list[str]:
         elif not one_line_delegation(bodies[arrow.path, arrow.function]):
             out.append(f"{arrow} (a convenience delegation is an import and one statement)")
     return out
+
+
+def facade_violations(source: Source) -> list[str]:
+    """Nothing inside the package imports the façade (it loads every layer)."""
+    return [f"{arrow} (import the module that defines it instead of the public façade)"
+            for arrow in source.arrows
+            if layer(source.part(arrow.source)) != "façade"
+            and layer(source.part(arrow.target)) == "façade" and not arrow.type_checking]
 
 
 def delegation(source: Source, arrow: Arrow) -> bool:
@@ -449,6 +455,7 @@ FILE_CHECKS = {
     "core imports no front end or back end": core_violations,
     "dynamic imports only in the listed functions": dynamic_import_violations,
     "front ends import no back end": front_end_violations,
+    "nothing imports the façade": facade_violations,
     "no private name across parts": private_name_violations,
     "no code from strings": code_from_string_violations,
 }
@@ -554,6 +561,8 @@ TOY = {
     "viz/__init__.py": "",
     "viz/drawing.py": "from ..bondgraph.graph import BondGraph\ndef draw(g): pass\n",
     "viz/plots.py": "from ..simulate import run\ndef plot(): pass\n",  # viz -> simulate
+    "io/__init__.py": "",
+    "io/model.py": "def load():\n    import bondsim\n    return bondsim\n",  # the façade
 }
 
 
@@ -623,6 +632,12 @@ def test_code_from_strings_is_found(toy):
         "or parse_expression)",
         "simulate/run.py:8 in simulate: sympy.S() sympifies its argument (use as_expression)",
     ]
+
+
+def test_imports_of_the_facade_are_found(toy):
+    assert facade_violations(toy) == [
+        "io/model.py:2 in load: imports bondsim (import the module that defines it instead of "
+        "the public façade)"]
 
 
 def test_dynamic_imports_and_unclassified_parts(toy):
