@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import sympy
 
 from ..core.errors import ModelError
-from ..core.expressions import parse_expression
+from ..core.expressions import as_expression, parse_expression
 from ..core.symbols import derivative_symbol, t
 from .component import Component
 from .connectors import ELECTRICAL, HYDRAULIC, ROTATIONAL, TRANSLATIONAL, ConnectorType
@@ -140,7 +140,7 @@ class BondGraphComponent(Component):
                 continue
             # an expression of other parameters: put in place, in the local names; the
             # parameters it names (declared with 'param') become the component's too
-            self._inline[symbol] = expr = sympy.sympify(default)
+            self._inline[symbol] = expr = as_expression(default)
             for other in expr.free_symbols - {t}:
                 raw = graph.params.get(other.name)
                 if isinstance(raw, str):
@@ -226,7 +226,7 @@ class BondGraphComponent(Component):
             for element_name, expr in terms.items():
                 if kind == "supplied" and element_name in sources:
                     continue  # power through a port: exchanged with other components
-                self.energy(kind, sympy.sympify(expr).xreplace(names))
+                self.energy(kind, as_expression(expr).xreplace(names))
 
     def _port(self, source: str, kind: ConnectorType,
               port_names: tuple[str, ...]) -> tuple[sympy.Expr, sympy.Expr]:
