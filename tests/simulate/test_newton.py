@@ -6,6 +6,7 @@ import pytest
 import sympy as sp
 
 import bondsim as bs
+from bondsim.core.errors import ConvergenceError
 from bondsim.lagrange import PointMass, gravity, lagrangian
 
 
@@ -68,5 +69,6 @@ def test_events_see_the_algebraic_variables_under_newton():
 def test_newton_without_a_real_solution_is_a_clear_error():
     x, z = sp.symbols("x z")
     dae = bs.System([x], [-z], algebraic=[z], residuals=[z**2 + 1 + x**2])
-    with pytest.raises(bs.SimulationError, match="Newton on the algebraic variables z"):
+    with pytest.raises(ConvergenceError, match="Newton on the algebraic variables z") as error:
         dae.simulate(1, x0=[1.0], method="LSODA")
+    assert not isinstance(error.value, bs.SimulationError)

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.errors import ModelError, SimulationError
+from ..core.errors import ConvergenceError, ModelError, SimulationError
 from ..core.symbols import resolve_values
 from ..core.system import System
 from .compiled import CompiledSystem, NewtonODE, compile_system
@@ -342,5 +342,5 @@ def _algebraic_rates(compiled: CompiledSystem, t0: float, dt: float, y0: np.ndar
         ahead = start.copy()
         ahead[:n] += dt * compiled.rhs(t0, start, u(t0), p)
         return (compiled.solve_algebraic(t0 + dt, ahead, u(t0 + dt), p) - start[n:]) / dt
-    except SimulationError:
+    except (SimulationError, ConvergenceError):
         return np.zeros(m)
