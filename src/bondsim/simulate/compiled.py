@@ -457,7 +457,8 @@ class CompiledSystem:
         except BondsimError:
             raise
         except _RUN_TIME_ERRORS as error:
-            raise self._failure("the Jacobian", t, x, u, p, error) from None
+            raise self._failure("the Jacobian", t, x, u, p, error,
+                                self._labelled("jacobian")) from None
 
     def jac(self, t: float, x: np.ndarray, u, p, sparse: bool | None = None):
         """The Jacobian of ``[f; r]`` in ``[x; z]``, dense or scipy-sparse (CSC).
@@ -525,7 +526,8 @@ class CompiledSystem:
         except BondsimError:
             raise
         except _RUN_TIME_ERRORS as error:
-            raise self._failure("the outputs", t, x, u, p, error) from None
+            raise self._failure("the outputs", t, x, u, p, error,
+                                self._labelled("outputs")) from None
 
     def _residuals_jacobian(self, t: float, y: np.ndarray, u, p) -> np.ndarray:
         try:
@@ -533,7 +535,8 @@ class CompiledSystem:
         except BondsimError:
             raise
         except _RUN_TIME_ERRORS as error:
-            raise self._failure("the Jacobian", t, y, u, p, error) from None
+            raise self._failure("the Jacobian", t, y, u, p, error,
+                                self._labelled("jacobian")) from None
 
     def solve_algebraic(self, t: float, x: np.ndarray, u, p, tol: float = 1e-12,
                         max_iterations: int = 50) -> np.ndarray:
@@ -650,15 +653,20 @@ class CompiledSystem:
         """
         return self._diagnose(t, y, u, p, self._labelled())
 
-    def _labelled(self) -> Iterable[tuple[str, sympy.Expr]]:
-        """Every generated expression with the name of what it is, in the order checked."""
+    def _labelled(self, first: str = "") -> Iterable[tuple[str, sympy.Expr]]:
+        """Every generated expression with the name of what it is, in the order checked: the
+        group `first` ("equations", "outputs" or "jacobian") before the others."""
         unknowns = self.states + self.algebraic
         rows = [f"d{x}/dt" for x in self.states] + [f"residual of {z}" for z in self.algebraic]
-        for i, e in enumerate(self._f + self._r):
-            yield (rows[i] if i < self.n_states else f"0 ({rows[i]})"), e
-        yield from ((str(y), e) for y, e in zip(self.outputs_, self._g))
-        for (i, j), e in self._jac_entries:
-            yield f"d({rows[i]})/d{unknowns[j]}", e
+        groups = {
+            "equations": [(rows[i] if i < self.n_states else f"0 ({rows[i]})", e)
+                          for i, e in enumerate(self._f + self._r)],
+            "outputs": [(str(y), e) for y, e in zip(self.outputs_, self._g)],
+            "jacobian": [(f"d({rows[i]})/d{unknowns[j]}", e)
+                         for (i, j), e in self._jac_entries],
+        }
+        for name in sorted(groups, key=lambda name: name != first):
+            yield from groups[name]
 
     def _diagnose(self, t, y, u, p, labelled) -> str | None:
         values = _leaf_values(self.time, t, self.states + self.algebraic, y, self.inputs, u,
@@ -934,7 +942,7 @@ class _Fault:
 def _leaf_values(time, t, unknowns, y, inputs, u, params, p) -> dict:
     values: dict[sympy.Basic, Any] = {time: float(t)}
     for symbols, numbers in ((unknowns, y), (inputs, u), (params, p)):
-        numbers = list(np.asarray(numbers, dtype=float).reshape(-1))
+        numbers = [float(v) for v in np.asarray(numbers, dtype=float).reshape(-1)]
         values.update(zip(symbols, numbers))
     return values
 
@@ -1031,7 +1039,7 @@ def _operation(node: sympy.Basic, args: list) -> float | complex:
             if node.exp == sympy.S.Half:
                 raise _Domain(f"the square root of a negative number: {_short(node.base)} = "
                               f"{base:.6g}")
-            raise _Domain(f"a negative number to the fractional power {node.exp}: "
+            raise _Domain(f"a negative number to the fractional power {float(exponent):g}: "
                           f"{_short(node.base)} = {base:.6g}")
         return base**exponent
     function = node.func
@@ -1053,9 +1061,10 @@ def _heaviside(a: float, h0: float = 0.5) -> float:
 
 
 def _exp(a: float) -> float:
-    if a > 709.78:
-        raise _Domain(f"exp({a:.6g}) overflows (beyond 1.8e308)")
-    return math.exp(a)
+    try:
+        return math.exp(a)
+    except OverflowError:
+        raise _Domain(f"exp({a:.6g}) overflows (beyond 1.8e308)") from None
 
 
 _DOMAINS: dict[Any, tuple[Callable[[float], bool], str]] = {
