@@ -18,6 +18,12 @@ GRID_POINTS = 1001  # output points when a time argument is a number T (the inte
 MAX_OUTPUT_POINTS = 10_000_000  # output points x variables a result may hold
 MAX_EVENTS = 10_000  # event occurrences before a run stops
 
+# --- input signals (checked against a run's time span before it starts) ----------------------
+MAX_SIGNAL_SAMPLES = 10_000_000  # noise samples, or sine periods x SIGNAL_POINTS_PER_PERIOD
+SIGNAL_POINTS_PER_PERIOD = 10  # solver points a period of a sine needs to be resolved
+MAX_SIGNAL_BREAKPOINTS = 100_000  # jumps of an input inside the span (each restarts the solver)
+MAX_SIGNAL_TERMS = 10_000  # elementary signals in one input (each evaluated at every step)
+
 # --- solvers (one SolverOptions default set) ---------------------------------------------------
 METHOD_ODE = "LSODA"  # default method for explicit state equations
 METHOD_DAE = "IDA"  # default method for models that keep algebraic variables

@@ -11,10 +11,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bondsim.core.errors import ModelError, ParseError
+from bondsim.core.errors import ModelError, ParseError, SimulationError
 from bondsim.simulate.signals import (
     Signal,
     as_signal,
+    check_span,
     constant,
     damped_sine,
     impulse,
@@ -625,3 +626,89 @@ def test_as_signal_refuses_other_types(value, name):
 def test_as_signal_refuses_what_is_not_a_finite_signal(value):
     with pytest.raises(ModelError):
         as_signal(value)
+
+
+# --- bounded work (issue 13) -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("signal, says", [
+    (sine(1, omega=1e308), r"input F = sine\(1, omega=1e\+308\) needs about inf samples over "
+                           r"\[0, 4\], more than bondsim.config.MAX_SIGNAL_SAMPLES = 1e\+07"),
+    (white_noise(1, sample_time=1e-300), "needs about 4e\\+300 samples over \\[0, 4\\]"),
+    (sine(1, omega=1e8) + step(), "needs about 6.37e\\+08 samples"),
+    (damped_sine(1, m=200), "reaches values beyond 1.8e308 over \\[0, 4\\]"),
+    (ramp(1e308), "reaches values beyond 1.8e308"),
+    (step(1e308) + step(1e308), "reaches values beyond 1.8e308"),
+    (sine(1e200) * sine(1e200), "reaches values beyond 1.8e308"),
+    (table(np.linspace(0, 4, 200_001), np.zeros(200_001)),
+     "jumps 199999 times inside \\[0, 4\\], more than bondsim.config.MAX_SIGNAL_BREAKPOINTS"),
+])
+def test_check_span_refuses_inputs_that_need_unbounded_work(signal, says):
+    with pytest.raises(ModelError, match=says):
+        check_span(signal, 0.0, 4.0, "F")
+
+
+def test_check_span_counts_the_elementary_signals():
+    from bondsim.simulate.signals import _Sum
+
+    many = _Sum(tuple(step(1, t0=-k) for k in range(10_001)))  # all before the span
+    with pytest.raises(ModelError, match="input F is made of 10001 signals, more than "
+                                         "bondsim.config.MAX_SIGNAL_TERMS = 10000"):
+        check_span(many, 0.0, 1.0, "F")
+
+
+def test_check_span_accepts_ordinary_inputs_and_follows_the_config():
+    import bondsim.config as config
+
+    for signal in (sine(1, omega=1e5), white_noise(1, sample_time=1e-6), table([0, 1], [0, 1]),
+                   0.5 * sine(2, omega=3) + step(1, t0=1), damped_sine(1, m=100),
+                   impulse(1e300, width=1.0), as_signal(lambda t: 1e308)):
+        assert check_span(signal, 0.0, 4.0, "F") is None
+    # a sine switched on late needs only the periods inside the span
+    assert check_span(sine(1, omega=1e9, t0=10.0), 0.0, 4.0, "F") is None
+    saved = config.MAX_SIGNAL_SAMPLES
+    try:
+        config.MAX_SIGNAL_SAMPLES = 100
+        with pytest.raises(ModelError, match="about 637 samples"):
+            check_span(sine(1, omega=100), 0.0, 4.0, "F")
+    finally:
+        config.MAX_SIGNAL_SAMPLES = saved
+
+
+def test_check_span_argument_errors():
+    with pytest.raises(TypeError, match="check_span\\(\\) takes a Signal, not float"):
+        check_span(1.0, 0.0, 1.0, "F")
+    with pytest.raises(ModelError, match="input F: the time span \\[0, inf\\]"):
+        check_span(step(), 0.0, math.inf, "F")
+
+
+@pytest.mark.parametrize("text", [
+    "2**1024",
+    str(2**1024 - 1),
+    f"{2**1024 - 1}*step(1)",
+    "1e308*10",
+    "step(1)*1e308*10",
+    f"table([0, 1], [0, {2**1024 - 1}])",
+    f"sine(1, omega={2**1024 - 1})",
+    "1e308 + 1e308",
+    "impulse(1e300, width=1e-10)",
+])
+def test_overflowing_numbers_in_signal_text_are_parse_errors_with_a_column(text):
+    with pytest.raises(ParseError, match="column 1") as error:
+        parse_signal(text)
+    assert len(str(error.value)) < 400  # a 309-digit number is shortened
+
+
+def test_a_sine_far_beyond_a_double_phase_is_nan_not_a_math_error():
+    u = sine(1, omega=1e308)
+    assert math.isnan(u(2.0))
+    assert math.isnan(damped_sine(1, omega=1e308)(2.0))
+
+
+def test_an_input_function_that_raises_is_a_simulation_error_at_its_time():
+    def push(t):
+        return 1 / (t - 1)
+
+    with pytest.raises(SimulationError, match="input function .*push raised ZeroDivisionError "
+                                              "at t = 1"):
+        as_signal(push)(1.0)

@@ -25,7 +25,8 @@ from typing import Any, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from bondsim.core.errors import ModelError, ParseError
+from bondsim import config
+from bondsim.core.errors import ModelError, ParseError, SimulationError
 
 __all__ = [
     "Signal",
@@ -39,6 +40,7 @@ __all__ = [
     "white_noise",
     "parse_signal",
     "as_signal",
+    "check_span",
 ]
 
 Times = NDArray[np.float64]
@@ -253,7 +255,8 @@ class _Sine(Signal):
     def _at(self, t: float) -> float:
         if t < self.t0:
             return 0.0
-        return self.amplitude * math.sin(self.omega * (t - self.t0) + self.phase)
+        angle = self.omega * (t - self.t0) + self.phase
+        return self.amplitude * math.sin(angle) if math.isfinite(angle) else math.nan
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -284,7 +287,8 @@ class _DampedSine(Signal):
             envelope = math.exp(self.m * t)
         except OverflowError:
             envelope = math.inf
-        return self.amplitude * envelope * math.sin(self.omega * t + self.phase)
+        angle = self.omega * t + self.phase
+        return self.amplitude * envelope * math.sin(angle) if math.isfinite(angle) else math.nan
 
     def _text(self) -> str:
         return _call_text(
@@ -426,7 +430,14 @@ class _Function(Signal):
         return np.array(flat, dtype=float).reshape(t.shape)
 
     def _at(self, t: float) -> float:
-        value = self.function(t)
+        try:
+            value = self.function(t)
+        except (ModelError, SimulationError):
+            raise
+        except Exception as exc:  # the user's own code: say where it failed, keep its cause
+            raise SimulationError(
+                f"input function {self._name()} raised {type(exc).__name__} at t = {t:g}: {exc}"
+            ) from exc
         try:
             return float(value)
         except (TypeError, ValueError):
@@ -566,22 +577,28 @@ def _is_number(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
 
 
+def _shown(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}...{text[-8:]} ({len(text)} characters)"
+
+
 def _real(value: object, what: str) -> float:
     if not _is_number(value):
-        raise ModelError(f"{what} must be a real number, not {type(value).__name__} {value!r}")
+        raise ModelError(f"{what} must be a real number, not {type(value).__name__} "
+                         f"{_shown(value)}")
     try:
         number = float(value)  # type: ignore[arg-type]
     except OverflowError:
         number = math.inf
     if not math.isfinite(number):
-        raise ModelError(f"{what} must be finite, not {value!r}")
+        raise ModelError(f"{what} must be finite, not {_shown(value)}")
     return number
 
 
 def _positive(value: object, what: str) -> float:
     number = _real(value, what)
     if number <= 0:
-        raise ModelError(f"{what} must be positive, not {value!r}")
+        raise ModelError(f"{what} must be positive, not {_shown(value)}")
     return number
 
 
@@ -864,14 +881,20 @@ def table(times: ArrayLike, values: ArrayLike, extrapolate: str = "hold") -> Sig
 
 def _real_array(data: ArrayLike, what: str) -> Times:
     if isinstance(data, str | bytes) or not np.iterable(data):
-        raise ModelError(f"table(): {what} must be a sequence of numbers, not {data!r}")
+        raise ModelError(f"table(): {what} must be a sequence of numbers, not {_shown(data)}")
+    items = list(data) if isinstance(data, list | tuple) else None
+    if items is not None and all(_is_number(item) for item in items):
+        # Python integers beyond a double's range would make an object array: name the item.
+        return np.array([_real(item, f"table(): {what}[{i}]") for i, item in enumerate(items)],
+                        dtype=float)
     try:
         array = np.asarray(data)
         if array.dtype == bool or not np.issubdtype(array.dtype, np.number):
             raise TypeError
         array = array.astype(float)
-    except (TypeError, ValueError):
-        raise ModelError(f"table(): {what} must be a sequence of numbers, not {data!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise ModelError(f"table(): {what} must be a sequence of numbers, not "
+                         f"{_shown(data)}") from None
     if array.ndim != 1:
         raise ModelError(f"table(): {what} must be one-dimensional, not of shape {array.shape}")
     if not np.all(np.isfinite(array)):
@@ -1000,6 +1023,152 @@ def as_signal(value: object) -> Signal:
     )
 
 
+def check_span(signal: Signal, t0: float, t1: float, name: str) -> None:
+    """Refuse an input that cannot be resolved over ``[t0, t1]`` with bounded work.
+
+    A solver has to follow every period of a sine, every sample of noise and every jump of an
+    input. Before a run starts, this estimates that work and the size of the values, so that a
+    run that would take hours or overflow is refused at once:
+
+    - samples: ``span/sample_time`` for :func:`white_noise`, periods times
+      `bondsim.config.SIGNAL_POINTS_PER_PERIOD` for :func:`sine` and :func:`damped_sine`,
+      summed over the terms; at most `bondsim.config.MAX_SIGNAL_SAMPLES`;
+    - breakpoints inside the span (each restarts the solver): at most
+      `bondsim.config.MAX_SIGNAL_BREAKPOINTS`; tables count theirs too;
+    - elementary signals in the input (each is evaluated at every step): at most
+      `bondsim.config.MAX_SIGNAL_TERMS`;
+    - values: a bound of the signal over the span must stay within a double's range (a
+      growing :func:`damped_sine`, a steep :func:`ramp`, sums of huge steps).
+
+    Functions wrapped by :func:`as_signal` are not inspected.
+
+    Parameters
+    ----------
+    signal : Signal
+        The input, as :func:`as_signal` gives it.
+    t0, t1 : float
+        The time span of the run, finite, ``t0 <= t1``.
+    name : str
+        The input's name, for the message.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    ModelError
+        Naming the input and giving the estimated figure and the limit.
+    TypeError
+        If `signal` is not a Signal.
+
+    Examples
+    --------
+    >>> check_span(sine(1, omega=100), 0.0, 10.0, "F")  # 159 periods: fine
+    >>> check_span(white_noise(1, sample_time=1e-300), 0.0, 4.0, "F")
+    Traceback (most recent call last):
+    ...
+    bondsim.core.errors.ModelError: input F = white_noise(1, sample_time=1e-300) needs about
+        4e+300 samples over [0, 4], more than bondsim.config.MAX_SIGNAL_SAMPLES = 1e+07; use a
+        coarser sample time, a lower frequency or a shorter run
+    """
+    if not isinstance(signal, Signal):
+        raise TypeError(f"check_span() takes a Signal, not {type(signal).__name__}")
+    t0, t1 = float(t0), float(t1)
+    if not (math.isfinite(t0) and math.isfinite(t1) and t0 <= t1):
+        raise ModelError(f"input {name}: the time span [{t0:g}, {t1:g}] must be finite and "
+                         "increasing")
+    span = f"[{t0:g}, {t1:g}]"
+    leaves = list(_leaves(signal))
+    if len(leaves) > config.MAX_SIGNAL_TERMS:
+        raise ModelError(
+            f"input {name} is made of {len(leaves)} signals, more than "
+            f"bondsim.config.MAX_SIGNAL_TERMS = {config.MAX_SIGNAL_TERMS}; for sampled data use "
+            "table(times, values)"
+        )
+    text = _text(signal)
+    shown = text if len(text) <= 80 else text[:77] + "..."
+    samples = sum(_samples(leaf, t0, t1) for leaf in leaves)  # inf, never an OverflowError
+    if not samples <= config.MAX_SIGNAL_SAMPLES:
+        raise ModelError(
+            f"input {name} = {shown} needs about {samples:.3g} samples over {span}, more than "
+            f"bondsim.config.MAX_SIGNAL_SAMPLES = {config.MAX_SIGNAL_SAMPLES:.3g}; use a coarser "
+            "sample time, a lower frequency or a shorter run"
+        )
+    inside = sum(t0 < b < t1 for b in signal.breakpoints)
+    if inside > config.MAX_SIGNAL_BREAKPOINTS:
+        raise ModelError(
+            f"input {name} = {shown} jumps {inside} times inside {span}, more than "
+            f"bondsim.config.MAX_SIGNAL_BREAKPOINTS = {config.MAX_SIGNAL_BREAKPOINTS}; resample "
+            "it more coarsely or shorten the run"
+        )
+    bound = _bound(signal, t0, t1)
+    if not bound <= _LARGEST:
+        raise ModelError(
+            f"input {name} = {shown} reaches values beyond 1.8e308 over {span}; scale it down "
+            "or shorten the run"
+        )
+
+
+_LARGEST = 1.7976931348623157e308
+_GAUSS_PEAK = math.sqrt(-2.0 * math.log(2.0**-53))  # the largest |sample| Box-Muller gives
+
+
+def _leaves(signal: Signal):
+    """The elementary signals of `signal`, walked without recursion."""
+    stack = [signal]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, _Sum):
+            stack.extend(node.terms)
+        elif isinstance(node, _Product):
+            stack.extend(node.factors)
+        elif isinstance(node, _Scaled):
+            stack.append(node.signal)
+        else:
+            yield node
+
+
+def _samples(leaf: Signal, t0: float, t1: float) -> float:
+    if isinstance(leaf, _WhiteNoise):
+        return (t1 - t0) / leaf.sample_time
+    if isinstance(leaf, _Sine | _DampedSine):
+        start = max(t0, leaf.t0) if isinstance(leaf, _Sine) else t0
+        periods = abs(leaf.omega) * max(t1 - start, 0.0) / (2 * math.pi)
+        return periods * config.SIGNAL_POINTS_PER_PERIOD
+    return 0.0
+
+
+def _bound(signal: Signal, t0: float, t1: float) -> float:
+    """An upper bound of ``|signal(t)|`` on ``[t0, t1]`` (inf when it overflows)."""
+    if isinstance(signal, _Sum):
+        return sum(_bound(term, t0, t1) for term in signal.terms)
+    if isinstance(signal, _Product):
+        return math.prod(_bound(factor, t0, t1) for factor in signal.factors)
+    if isinstance(signal, _Scaled):
+        return abs(signal.factor) * _bound(signal.signal, t0, t1)
+    if isinstance(signal, _Constant):
+        return abs(signal.value)
+    if isinstance(signal, _Step | _Sine):
+        return abs(signal.amplitude)
+    if isinstance(signal, _Impulse):
+        return abs(signal.area / signal.width)
+    if isinstance(signal, _Ramp):
+        return abs(signal.slope) * max(t1 - signal.t0, 0.0)
+    if isinstance(signal, _DampedSine):
+        try:
+            return abs(signal.amplitude) * math.exp(max(signal.m * t0, signal.m * t1))
+        except OverflowError:
+            return math.inf
+    if isinstance(signal, _Table):
+        ends = [abs(signal._at(t0)), abs(signal._at(t1))] if signal.extrapolate == "linear" \
+            else []
+        return max([*map(abs, signal.values), *ends])
+    if isinstance(signal, _WhiteNoise):
+        return math.sqrt(signal.power / signal.sample_time) * _GAUSS_PEAK
+    return 0.0  # a wrapped function: unknown
+
+
 def parse_signal(text: str) -> Signal:
     """Read the text form of a signal (its ``repr``) without executing it.
 
@@ -1126,6 +1295,11 @@ class _Parser:
             value = self.visit(node, depth + 1)
             for binop in reversed(chain):
                 value = self.arithmetic(binop, value, self.visit(binop.right, depth + 1))
+                # Refused as soon as it is too long: each sum copies its terms, so an
+                # unbounded one costs quadratic time.
+                if isinstance(value, Signal) and len(_terms(value)) > config.MAX_SIGNAL_TERMS:
+                    raise self.error(binop, f"a sum of more than {config.MAX_SIGNAL_TERMS} "
+                                     "signals; for sampled data use table(times, values)")
             return value
         if isinstance(node, ast.UnaryOp):
             if not isinstance(node.op, ast.USub | ast.UAdd):
