@@ -199,7 +199,15 @@ class CompiledSystem:
 
     @property
     def system(self) -> System | None:
-        """The System this code was compiled from, or None once nothing else holds it."""
+        """The System this code was compiled from, or None once nothing else holds it.
+
+        Examples
+        --------
+        >>> x = sympy.Symbol("x")
+        >>> system = System([x], [-x])
+        >>> CompiledSystem(system).system is system
+        True
+        """
         return self._system()
 
     def _function_source(self, name: str, exprs: Sequence[sympy.Expr]) -> str:
@@ -253,7 +261,15 @@ class CompiledSystem:
 
     @property
     def sparse(self) -> bool:
-        """Whether the Jacobian is best handed over as a sparse matrix."""
+        """Whether the Jacobian is best handed over as a sparse matrix: from
+        `bondsim.config.SPARSE_FROM` unknowns on.
+
+        Examples
+        --------
+        >>> x = sympy.Symbol("x")
+        >>> CompiledSystem(System([x], [-x])).sparse
+        False
+        """
         return self.n_states + self.n_algebraic >= config.SPARSE_FROM
 
     def parameters(self, values: Mapping[Any, Any] | None = None) -> list[float]:
