@@ -137,3 +137,17 @@ def test_switching_source_as_bondgraphtools_runs_it():
     for backend in ("python", "numba"):
         run = system.simulate(10, x0={"q_C": 0}, params={"R": 1, "C": 1}, backend=backend)
         np.testing.assert_allclose(run["q_C"], -2 * (1 - np.exp(-run.t)), atol=1e-5)
+
+
+def test_switches_name_where_the_right_hand_side_jumps():
+    """The zeros of `switches` are the jumps: heaviside/sign/abs arguments, min/max argument
+    differences, sin(pi*a) for floor and ceiling (zero at every integer a)."""
+    system = bs.System([x, y], [-2 + 3.5 * sp.Heaviside(x - 1) + sp.Abs(y),
+                                sp.Min(x, y, evaluate=False) + sp.floor(2 * x)])
+    code = CompiledSystem(system)
+    assert code.switches == (x - 1, y, x - y, sp.sin(2 * sp.pi * x))
+    np.testing.assert_allclose(code.switching(0.0, [1.25, 0.5], [], []),
+                               [0.25, 0.5, 0.75, np.sin(2.5 * np.pi)])
+    assert CompiledSystem(_rc_switch()).switches == (sp.Symbol("q_C") - 1,)
+    smooth = CompiledSystem(bs.System([x], [-x]))
+    assert smooth.switches == () and smooth.switching(0.0, [1.0], [], []).size == 0

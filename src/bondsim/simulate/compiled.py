@@ -11,6 +11,8 @@ evaluated exactly, with no smoothing: their derivative is zero wherever it is de
 generated Jacobian holds them fixed, and a solver meets their jumps as a sudden change of the
 right-hand side that its error control steps down to (``Heaviside(0)`` is 1/2, ``sign(0)`` is
 0). ``min`` and ``max`` are differentiated along their active argument.
+`CompiledSystem.switches` lists the expressions whose zeros are those jumps, for a run loop
+that locates them as events.
 
 Compiled code is cached by `compile_system` in this module, keyed weakly on the System: never
 inside it, and never keeping a System alive.
@@ -176,6 +178,8 @@ class CompiledSystem:
         function = self._function_source
 
         self._f, self._r, self._g = list(system.f), list(system.residuals), list(system.g)
+        self._switches: tuple[sympy.Expr, ...] | None = None
+        self._switching: Callable | None = None
         equations = sympy.Matrix.vstack(system.f, system.residuals)
         jac = jacobian(equations, unknowns)
         entries = sorted(jac.todok().items(), key=lambda kv: (kv[0][1], kv[0][0]))  # by column
@@ -242,7 +246,7 @@ class CompiledSystem:
                     np.asarray(p, dtype=float).reshape(-1))
         return list(x) if not isinstance(x, np.ndarray) else x.tolist(), list(u), list(p)
 
-    _LOADED = ("_rhs", "_residuals", "_jac", "_residuals_jac", "_outputs")
+    _LOADED = ("_rhs", "_residuals", "_jac", "_residuals_jac", "_outputs", "_switching")
 
     def __getstate__(self) -> dict:
         state = {k: v for k, v in self.__dict__.items() if k not in self._LOADED}
@@ -254,6 +258,7 @@ class CompiledSystem:
     def __setstate__(self, state: dict) -> None:
         system = state.pop("_system")
         self.__dict__.update(state)
+        self._switching = None
         self._system = (lambda: None) if system is None else weakref.ref(system)
         self._load()
         if system is not None:
@@ -628,6 +633,53 @@ class CompiledSystem:
             "a better guess"
         )
 
+    # --- where the right-hand side jumps ------------------------------------------------------
+
+    @property
+    def switches(self) -> tuple[sympy.Expr, ...]:
+        """Expressions whose sign changes mark the jumps and kinks of the state equations and
+        residuals: the arguments of ``heaviside``, ``sign`` and ``abs``, the differences of
+        the arguments of ``min`` and ``max``, and ``sin(pi*a)`` for ``floor(a)`` and
+        ``ceiling(a)``. A run loop that locates their zeros as events, and restarts there, meets
+        every jump exactly instead of leaving it to the step-size control.
+
+        Examples
+        --------
+        >>> x, y = sympy.symbols("x y")
+        >>> system = System([x, y], [-2 + 3.5 * sympy.Heaviside(x - 1), sympy.Max(x, 2 * y)])
+        >>> CompiledSystem(system).switches
+        (x - 1, x - 2*y)
+        """
+        if self._switches is None:
+            self._switches = tuple(_switching_expressions(self._f + self._r))
+        return self._switches
+
+    def switching(self, t: float, y: Sequence[float], u: Sequence[float],
+                  p: Sequence[float]) -> np.ndarray:
+        """The values of `switches` at a point, for event location.
+
+        Parameters
+        ----------
+        t, y, u, p
+            As for `rhs`.
+
+        Returns
+        -------
+        ndarray
+            One value per switch; empty for a smooth model.
+
+        Examples
+        --------
+        >>> x = sympy.Symbol("x")
+        >>> CompiledSystem(System([x], [sympy.sign(x - 3)])).switching(0.0, [1.0], [], [])
+        array([-2.])
+        """
+        if self._switching is None:
+            self._switching = self.function(list(self.switches), "_switching")
+        if not self.switches:
+            return np.zeros(0)
+        return np.array(self._switching(t, y, u, p), dtype=float)
+
     # --- finding the expression at fault --------------------------------------------------
 
     def diagnose(self, t: float, y: Sequence[float], u: Sequence[float],
@@ -891,6 +943,22 @@ def compile_system(system: System, backend: str = "python") -> CompiledSystem:
     if backend not in entry:
         entry[backend] = CompiledSystem(system, backend)
     return entry[backend]
+
+
+def _switching_expressions(exprs: Sequence[sympy.Expr]) -> list[sympy.Expr]:
+    found: dict[sympy.Expr, None] = {}
+    for expr in exprs:
+        for node in sympy.preorder_traversal(expr):
+            if isinstance(node, sympy.Heaviside | sympy.sign | sympy.Abs):
+                found.setdefault(node.args[0])
+            elif isinstance(node, sympy.Min | sympy.Max):
+                args = node.args
+                for i, a in enumerate(args):
+                    for b in args[i + 1:]:
+                        found.setdefault(a - b)
+            elif isinstance(node, sympy.floor | sympy.ceiling):
+                found.setdefault(sympy.sin(sympy.pi * node.args[0]))
+    return [e for e in found if not e.is_number]
 
 
 # --- parameter values ------------------------------------------------------------------------
