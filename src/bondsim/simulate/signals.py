@@ -1086,26 +1086,28 @@ def check_span(signal: Signal, t0: float, t1: float, name: str) -> None:
             f"bondsim.config.MAX_SIGNAL_TERMS = {config.MAX_SIGNAL_TERMS}; for sampled data use "
             "table(times, values)"
         )
-    text = _text(signal)
-    shown = text if len(text) <= 80 else text[:77] + "..."
+    def shown() -> str:  # only for a message: the text of a long table takes a while
+        text = _text(signal)
+        return text if len(text) <= 80 else text[:77] + "..."
+
     samples = sum(_samples(leaf, t0, t1) for leaf in leaves)  # inf, never an OverflowError
     if not samples <= config.MAX_SIGNAL_SAMPLES:
         raise ModelError(
-            f"input {name} = {shown} needs about {samples:.3g} samples over {span}, more than "
+            f"input {name} = {shown()} needs about {samples:.3g} samples over {span}, more than "
             f"bondsim.config.MAX_SIGNAL_SAMPLES = {config.MAX_SIGNAL_SAMPLES:.3g}; use a coarser "
             "sample time, a lower frequency or a shorter run"
         )
     inside = sum(t0 < b < t1 for b in signal.breakpoints)
     if inside > config.MAX_SIGNAL_BREAKPOINTS:
         raise ModelError(
-            f"input {name} = {shown} jumps {inside} times inside {span}, more than "
+            f"input {name} = {shown()} jumps {inside} times inside {span}, more than "
             f"bondsim.config.MAX_SIGNAL_BREAKPOINTS = {config.MAX_SIGNAL_BREAKPOINTS}; resample "
             "it more coarsely or shorten the run"
         )
     bound = _bound(signal, t0, t1)
     if not bound <= _LARGEST:
         raise ModelError(
-            f"input {name} = {shown} reaches values beyond 1.8e308 over {span}; scale it down "
+            f"input {name} = {shown()} reaches values beyond 1.8e308 over {span}; scale it down "
             "or shorten the run"
         )
 
