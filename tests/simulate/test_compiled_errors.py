@@ -153,3 +153,11 @@ def test_newton_that_does_not_converge_is_a_convergence_error():
     with pytest.raises(ConvergenceError, match="Newton on the algebraic variables z") as error:
         dae.solve_algebraic(0.0, np.array([1.0, 0.5]), [], [])
     assert not isinstance(error.value, SimulationError)
+
+
+def test_an_extra_function_that_turns_complex_is_a_simulation_error():
+    power = CompiledSystem(bs.System([x], [-x])).function([x**1.5])
+    assert power(0.0, [4.0], [], []) == [8.0]
+    with pytest.raises(SimulationError, match=r"expression 1 = x\*\*1.5: a negative number to "
+                                              r"the fractional power 1.5: x = -4 at t = 0"):
+        power(0.0, [-4.0], [], [])

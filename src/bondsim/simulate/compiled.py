@@ -373,7 +373,7 @@ class CompiledSystem:
 
         def evaluate(t, x, u, p):
             try:
-                return list(function(t, *self._args(x, u, p)))
+                return [float(v) for v in function(t, *self._args(x, u, p))]
             except BondsimError:
                 raise
             except _RUN_TIME_ERRORS as error:
