@@ -691,6 +691,7 @@ def test_check_span_argument_errors():
     f"table([0, 1], [0, {2**1024 - 1}])",
     f"sine(1, omega={2**1024 - 1})",
     "1e308 + 1e308",
+    f"1 + {2**1024 - 1}",
     "impulse(1e300, width=1e-10)",
 ])
 def test_overflowing_numbers_in_signal_text_are_parse_errors_with_a_column(text):
@@ -712,3 +713,38 @@ def test_an_input_function_that_raises_is_a_simulation_error_at_its_time():
     with pytest.raises(SimulationError, match="input function .*push raised ZeroDivisionError "
                                               "at t = 1"):
         as_signal(push)(1.0)
+
+
+_ATOMS = ["1", "-2", "0.5", "1e308", "1e-308", "2**1024", str(2**1023), str(2**1024 - 1), "0",
+          "nan", "inf", "1e400", "-0.0", "'a'", "x"]
+_CALLS = ["step", "impulse", "ramp", "sine", "damped_sine", "white_noise", "constant", "table"]
+
+
+@st.composite
+def _signal_texts(draw, depth=0):
+    kind = draw(st.integers(0, 2)) if depth < 3 else 0
+    if kind == 0:
+        return draw(st.sampled_from(_ATOMS))
+    if kind == 1:
+        name = draw(st.sampled_from(_CALLS))
+        args = draw(st.lists(st.sampled_from(_ATOMS), max_size=4))
+        if name == "table":
+            args = [f"[{', '.join(args[:2])}]", f"[{', '.join(args[2:])}]"]
+        return f"{name}({', '.join(args)})"
+    op = draw(st.sampled_from(["+", "-", "*", "/", "**"]))
+    return f"({draw(_signal_texts(depth + 1))}) {op} ({draw(_signal_texts(depth + 1))})"
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(_signal_texts())
+def test_any_signal_text_is_a_signal_or_a_bondsim_error_and_checks_its_span(text):
+    """No bare OverflowError, ValueError or TypeError from text, from check_span or from
+    evaluating a signal that passed it; and a checked signal stays finite on its span."""
+    try:
+        signal = parse_signal(text)
+        check_span(signal, 0.0, 4.0, "u")
+    except ModelError:
+        return
+    values = signal(np.linspace(0.0, 4.0, 9))
+    assert np.all(np.isfinite(values)), text
+    assert math.isfinite(signal(1.5))

@@ -1325,7 +1325,10 @@ class _Parser:
                 return apply(left, right)
             except ModelError as exc:
                 raise self.error(node, f"{exc} in {self.fragment(node)}") from None
-        value = apply(float(left), float(right))
+        try:
+            value = apply(float(left), float(right))
+        except OverflowError:
+            value = math.inf
         if not math.isfinite(value):
             raise self.error(node, f"number out of range: {self.fragment(node)}")
         return value
@@ -1333,7 +1336,8 @@ class _Parser:
     def number(self, node: ast.Constant) -> Number:
         value = node.value
         if type(value) is int:
-            if value.bit_length() > 1024:
+            # below 2**1024 but rounding to it would still overflow a double
+            if value.bit_length() > 1024 or abs(value) >= 2**1024 - 2**970:
                 raise self.error(node, f"number out of range: {self.fragment(node)}")
             return value
         if type(value) is float:
