@@ -682,20 +682,23 @@ def test_check_span_argument_errors():
         check_span(step(), 0.0, math.inf, "F")
 
 
-@pytest.mark.parametrize("text", [
-    "2**1024",
-    str(2**1024 - 1),
-    f"{2**1024 - 1}*step(1)",
-    "1e308*10",
-    "step(1)*1e308*10",
-    f"table([0, 1], [0, {2**1024 - 1}])",
-    f"sine(1, omega={2**1024 - 1})",
-    "1e308 + 1e308",
-    f"1 + {2**1024 - 1}",
-    "impulse(1e300, width=1e-10)",
+BIG = 2**1024 - 1  # below 2**1024, but rounds to a double's overflow
+
+
+@pytest.mark.parametrize("text, column", [
+    ("2**1024", 1),
+    (str(BIG), 1),
+    (f"{BIG}*step(1)", 1),
+    ("1e308*10", 1),
+    ("step(1)*1e308*10", 1),
+    (f"table([0, 1], [0, {BIG}])", 19),
+    (f"sine(1, omega={BIG})", 15),
+    ("1e308 + 1e308", 1),
+    (f"1 + {BIG}", 5),
+    ("impulse(1e300, width=1e-10)", 1),
 ])
-def test_overflowing_numbers_in_signal_text_are_parse_errors_with_a_column(text):
-    with pytest.raises(ParseError, match=r"column (1|5): ") as error:
+def test_overflowing_numbers_in_signal_text_are_parse_errors_with_a_column(text, column):
+    with pytest.raises(ParseError, match=f"column {column}: ") as error:
         parse_signal(text)
     assert len(str(error.value)) < 400  # a 309-digit number is shortened
 
