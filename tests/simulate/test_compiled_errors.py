@@ -161,3 +161,28 @@ def test_an_extra_function_that_turns_complex_is_a_simulation_error():
     with pytest.raises(SimulationError, match=r"expression 1 = x\*\*1.5: a negative number to "
                                               r"the fractional power 1.5: x = -4 at t = 0"):
         power(0.0, [-4.0], [], [])
+
+
+@pytest.mark.parametrize("source, says", [
+    ("import os", "Import is not arithmetic"),
+    ("def _f(x):\n    return __import__('os')", "the name '__import__'"),
+    ("def _f(x):\n    return x.__class__", "the attribute '__class__'"),
+    ("def _f(x):\n    return math.__loader__", "the attribute '__loader__'"),
+    ("def _f(x):\n    return 'text'", "the constant 'text'"),
+    ("def _f(x):\n    return open", "the name 'open'"),
+    ("@numpy.empty\ndef _f(x):\n    return 1", "the function '_f'"),
+    ("def _f(x):\n    return [y for y in x]", "ListComp is not arithmetic"),
+])
+def test_generated_code_is_checked_to_be_arithmetic_before_it_runs(source, says):
+    from bondsim.simulate.compiled import _checked_source
+
+    with pytest.raises(ModelError, match=f"generated code failed its safety check .*{says}"):
+        _checked_source(source)
+
+
+def test_extra_functions_refuse_names_the_model_does_not_have():
+    compiled = CompiledSystem(bs.System([x], [-k * x]))
+    with pytest.raises(ModelError, match="expression\\(s\\) use __import__, y, which the model"):
+        compiled.function([sp.Symbol("y") + sp.Symbol("__import__")])
+    with pytest.raises(ModelError, match="a generated function's name must look like"):
+        compiled.function([x], name="__init__")

@@ -24,8 +24,10 @@ sub-expression at fault and the time (see `CompiledSystem.diagnose`).
 
 from __future__ import annotations
 
+import ast
 import cmath
 import math
+import re
 import weakref
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
@@ -91,6 +93,57 @@ class _Printer(PythonCodePrinter):
     def _print_Function(self, expr):  # noqa: N802 - names the unsupported function
         raise ModelError(f"cannot generate code for the function {expr.func.__name__} in "
                          f"{_short(expr)}; use the functions of bondsim's expression whitelist")
+
+
+# What generated code may use: its own names (``_x0``, ``_c12``, ``_heaviside``), its
+# arguments, the math functions, numpy.empty and four builtins. `_checked_source` refuses
+# anything else, so that whatever the printer produced, running it is arithmetic only.
+_BUILTINS = {"min": min, "max": max, "abs": abs, "float": float}
+_OWN_NAME = re.compile(r"_[a-z][a-z_]*[0-9]*\Z")
+_ARGUMENTS = frozenset({"x", "u", "p", "a", "h0"})
+_MATH = frozenset({
+    "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh",
+    "acosh", "atanh", "exp", "expm1", "log", "log1p", "log2", "log10", "sqrt", "floor", "ceil",
+    "copysign", "fabs", "pi", "e", "inf", "nan", "hypot", "pow", "fmod", "gamma", "lgamma",
+    "erf", "erfc",
+})
+_NODES = (
+    ast.Module, ast.FunctionDef, ast.arguments, ast.arg, ast.Assign, ast.Return, ast.If,
+    ast.Name, ast.Load, ast.Store, ast.Constant, ast.BinOp, ast.UnaryOp, ast.Compare, ast.IfExp,
+    ast.BoolOp, ast.Call, ast.Attribute, ast.Subscript, ast.List, ast.Tuple,
+    ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.Mod, ast.USub, ast.UAdd, ast.Not,
+    ast.Gt, ast.Lt, ast.GtE, ast.LtE, ast.Eq, ast.NotEq, ast.And, ast.Or,
+)
+
+
+def _checked_source(source: str) -> ast.Module:
+    """The syntax tree of generated `source`, refused unless it is plain arithmetic."""
+    tree = ast.parse(source, mode="exec")
+    for node in ast.walk(tree):
+        if not isinstance(node, _NODES):
+            problem = f"{type(node).__name__} is not arithmetic"
+        elif isinstance(node, ast.Name):
+            ok = (_OWN_NAME.match(node.id) or node.id in _ARGUMENTS or node.id in _BUILTINS
+                  or node.id in ("math", "numpy"))
+            problem = None if ok else f"the name {node.id!r}"
+        elif isinstance(node, ast.Attribute):
+            owner = node.value.id if isinstance(node.value, ast.Name) else None
+            ok = (owner == "math" and node.attr in _MATH) or \
+                (owner == "numpy" and node.attr == "empty")
+            problem = None if ok else f"the attribute {node.attr!r}"
+        elif isinstance(node, ast.FunctionDef):
+            ok = _OWN_NAME.match(node.name) and not node.decorator_list
+            problem = None if ok else f"the function {node.name!r}"
+        elif isinstance(node, ast.Constant):
+            ok = type(node.value) in (int, float)
+            problem = None if ok else f"the constant {node.value!r}"
+        else:
+            problem = None
+        if problem:
+            line = getattr(node, "lineno", "?")
+            raise ModelError(f"generated code failed its safety check at line {line}: "
+                             f"{problem}; this is a bug in bondsim, please report it")
+    return tree
 
 
 def _generate(name: str, args: Sequence[str], exprs: Sequence[sympy.Expr], rename: dict,
@@ -227,9 +280,12 @@ class CompiledSystem:
         self._residuals_jac = namespace["_residuals_jac"]
 
     def _exec(self, source: str) -> dict[str, Any]:
-        namespace: dict[str, Any] = {"math": math, "numpy": np}
-        # The source is generated here from sympy expressions, never from user text.
-        exec(compile(source, "<bondsim generated>", "exec"), namespace)  # noqa: S102
+        """Run generated source, after checking that it holds arithmetic and nothing else."""
+        tree = _checked_source(source)
+        namespace: dict[str, Any] = {"__builtins__": _BUILTINS, "math": math, "numpy": np}
+        # The only code bondsim runs from text: printed here from the renamed symbols of a
+        # System (never a user's names or text), and checked node by node just above.
+        exec(compile(tree, "<bondsim generated>", "exec"), namespace)  # noqa: S102
         if self.backend == "numba":
             numba = optional_import("numba", "fast", "backend='numba'")
             # Functions are compiled lazily at their first call, when every global they call
@@ -367,6 +423,14 @@ class CompiledSystem:
         [9.0]
         """
         exprs = [as_expression(e) for e in exprs]
+        strays = sorted({str(s) for e in exprs for s in e.free_symbols} -
+                        {str(s) for s in self._rename})
+        if strays:
+            raise ModelError(f"expression(s) use {', '.join(strays)}, which the model does not "
+                             "have")
+        if not _OWN_NAME.match(name):
+            raise ModelError(f"a generated function's name must look like '_custom', not "
+                             f"{name!r}")
         source = _HELPERS + "\n\n" + self._function_source(name, exprs)
         function = self._exec(source)[name]
         labels = [(f"expression {i + 1}", e) for i, e in enumerate(exprs)]
