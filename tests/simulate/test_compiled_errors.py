@@ -186,3 +186,19 @@ def test_extra_functions_refuse_names_the_model_does_not_have():
         compiled.function([sp.Symbol("y") + sp.Symbol("__import__")])
     with pytest.raises(ModelError, match="a generated function's name must look like"):
         compiled.function([x], name="__init__")
+
+
+@pytest.mark.parametrize("source", [
+    "import os",
+    "def _rhs(_x):\n    return __import__('os')",
+    "def _rhs(_x):\n    return (1).__class__",
+    "def _rhs(_x):\n    return math.__dict__",
+    "def _rhs(_x):\n    return 'text'",
+    "@numpy.vectorize\ndef _rhs(_x):\n    return _x",
+])
+def test_the_generated_code_runner_admits_arithmetic_only(source):
+    """The one place bondsim runs code: its own generated source, checked node by node."""
+    from bondsim.simulate.compiled import _checked_source
+
+    with pytest.raises(ModelError, match="safety check"):
+        _checked_source(source)
