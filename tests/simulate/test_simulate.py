@@ -225,5 +225,7 @@ def test_missing_sundials_names_the_extra(rc, monkeypatch):
     import sys
 
     monkeypatch.setitem(sys.modules, "sksundae", None)  # as if scikit-sundae were absent
-    with pytest.raises(bs.SimulationError, match=r"bondsim\[dae\]"):
+    from bondsim.core.errors import MissingDependency
+
+    with pytest.raises(MissingDependency, match=r"bondsim\[dae\]"):  # issue 12: one helper
         rc.simulate(1, params={"R1": 1, "C1": 1}, method="CVODE")

@@ -6,13 +6,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import sympy
 
 from ..core.errors import ModelError
-from ..core.expressions import parse_expression
+from ..core.expressions import as_expression, parse_expression
 from ..core.system import System
 
-__all__ = ["Event"]
+__all__ = ["Event", "EventRecord", "compile_events"]
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,51 @@ class Event:
 
     @property
     def label(self) -> str:
+        """The name, or the condition's text."""
         return self.name or str(self.condition)
+
+
+class EventRecord(tuple):
+    """One occurrence of an event in a run: unpacks as ``(name, time, state)``.
+
+    Parameters
+    ----------
+    event : Event
+        The event that occurred (``record.event``): runs identify events by object.
+    t : float
+        When.
+    x : numpy.ndarray
+        The state just before.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> impact = Event("q_h", direction=-1, name="impact")
+    >>> record = EventRecord(impact, 0.45, np.array([0.0]))
+    >>> name, t, x = record
+    >>> name, t, record.event is impact
+    ('impact', 0.45, True)
+    """
+
+    event: Event
+
+    def __new__(cls, event: Event, t: float, x: Any) -> EventRecord:
+        record = super().__new__(cls, (event.label, float(t), x))
+        record.event = event
+        return record
+
+    def __getnewargs__(self) -> tuple:
+        return (self.event, self[1], self[2])
+
+    @property
+    def t(self) -> float:
+        """The time of the occurrence."""
+        return self[1]
+
+    @property
+    def x(self) -> Any:
+        """The state just before it."""
+        return self[2]
 
 
 def _expression(system: System, value: Any, what: str) -> sympy.Expr:
@@ -64,7 +109,7 @@ def _expression(system: System, value: Any, what: str) -> sympy.Expr:
     if isinstance(value, str):
         expr = parse_expression(value, names)
     else:
-        expr = sympy.sympify(value)
+        expr = as_expression(value)
         unknown = sorted(s.name for s in expr.free_symbols if s.name not in names)
         if unknown:
             raise ModelError(f"{what} uses {', '.join(unknown)}, which the model does not "
@@ -73,7 +118,35 @@ def _expression(system: System, value: Any, what: str) -> sympy.Expr:
 
 
 def compile_events(events, system: System, compiled) -> list[tuple[Event, Callable, Callable]]:
-    """(event, condition(t, x, u, p), reset(t, x, u, p) or None) for each event."""
+    """Each event's condition and reset as functions of the run's vectors.
+
+    Parameters
+    ----------
+    events : sequence of Event or None
+    system : System
+    compiled : CompiledSystem
+
+    Returns
+    -------
+    list of (Event, callable, callable or None)
+        The event, ``condition(t, x, u, p)`` and ``reset(t, x, u, p)``.
+
+    Raises
+    ------
+    ModelError
+        For an object that is not an `Event`, or a condition or reset that uses names the
+        model lacks.
+
+    Examples
+    --------
+    >>> from bondsim.simulate.compiled import compile_system
+    >>> x = sympy.Symbol("x")
+    >>> system = System([x], [-x])
+    >>> [(event, condition, reset)] = compile_events([Event("x - 1")], system,
+    ...                                              compile_system(system))
+    >>> condition(0.0, np.array([3.0]), [], [])
+    2.0
+    """
     out = []
     for event in events or ():
         if not isinstance(event, Event):

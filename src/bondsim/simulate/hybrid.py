@@ -18,13 +18,17 @@ from typing import Any
 import numpy as np
 import sympy
 
-from ..core.errors import ModelError, SimulationError
-from ..core.expressions import parse_expression
+from ..core.errors import ModelError, SimulationError, optional_import
+from ..core.expressions import as_expression, parse_expression
 from ..core.symbols import resolve_values
 from ..core.system import System
+from .compiled import compile_system
 from .events import Event
+from .options import SolverOptions
+from .response import SolverStats, TimeResponse, time_grid
 from .result import SimResult
-from .run import _times
+from .run import _integrate, solver_options
+from .values import RunValues
 
 __all__ = ["HybridMode", "Transition", "HybridSystem", "HybridResult", "ModeSegment",
            "simulate_hybrid"]
@@ -146,7 +150,7 @@ class ModeSegment:
 
 
 @dataclass(frozen=True)
-class HybridResult:
+class HybridResult(TimeResponse):
     """A hybrid run: the segments joined, with the mode at every sample.
 
     At a switch the time appears twice: the last sample of the old mode and the first of the
@@ -161,8 +165,11 @@ class HybridResult:
     transitions : tuple of (float, str, str, str)
         Time, label, source and target of every switch, in order.
     status : int
-        0 when the end time was reached.
+        0 when the end time was reached; -1 when a mode's integration failed (with
+        ``partial=True``; otherwise the run raises).
     message : str
+    stats : SolverStats
+        The costs of all segments together.
 
     Examples
     --------
@@ -184,11 +191,47 @@ class HybridResult:
     transitions: tuple[tuple[float, str, str, str], ...]
     status: int = 0
     message: str = ""
+    stats: SolverStats = field(default_factory=SolverStats)
 
     @property
     def history(self) -> tuple[tuple[str, float, float], ...]:
         """(mode, start, end) for each segment."""
         return tuple((s.mode, s.t_start, s.t_end) for s in self.segments)
+
+    def _groups(self) -> dict[str, dict[str, np.ndarray]]:
+        """Each kind's names over all modes, in order of appearance; NaN in modes that do
+        not have a variable."""
+        groups: dict[str, dict[str, np.ndarray]] = {}
+        for kind in ("states", "inputs", "outputs", "algebraic"):
+            names: dict[str, None] = {}
+            for segment in self.segments:
+                names |= dict.fromkeys(getattr(segment.result, kind))
+            groups[kind] = {name: self[name] for name in names}
+        return groups
+
+    def _stack(self, kind: str) -> np.ndarray:
+        rows = list(self._groups()[kind].values())
+        return np.array(rows).reshape(len(rows), self.t.size)
+
+    @property
+    def x(self) -> np.ndarray:
+        """The states of all modes, one row each (NaN where a mode lacks one)."""
+        return self._stack("states")
+
+    @property
+    def u(self) -> np.ndarray:
+        """The inputs, one row each."""
+        return self._stack("inputs")
+
+    @property
+    def y(self) -> np.ndarray:
+        """The outputs of all modes, one row each (NaN where a mode lacks one)."""
+        return self._stack("outputs")
+
+    @property
+    def z(self) -> np.ndarray:
+        """The algebraic variables of all modes, one row each."""
+        return self._stack("algebraic")
 
     def __getitem__(self, name: Any) -> np.ndarray:
         """A signal by name over the whole run (NaN in modes that do not have it): a state,
@@ -207,11 +250,30 @@ class HybridResult:
 
     def plot(self, *names: str, ax: Any = None):
         """Plot the named signals against time, each mode's stretches shaded in its own
-        color (needs the ``[plot]`` extra); returns the matplotlib Axes."""
-        try:
-            import matplotlib.pyplot as plt
-        except ImportError:  # pragma: no cover - depends on the environment
-            raise ModelError("plotting needs matplotlib: pip install 'bondsim[plot]'") from None
+        color (needs the ``[plot]`` extra).
+
+        Parameters
+        ----------
+        *names : str
+            Signals to plot.
+        ax : matplotlib.axes.Axes, optional
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> import bondsim as bs
+        >>> tank = bs.EquationModel("der(h) = 1").system()
+        >>> res = HybridSystem({"fill": tank}, [Transition("fill", "fill", "h - 1", 1,
+        ...                    reset={"h": 0})]).simulate(1.5, "fill")
+        >>> res.plot("h").get_xlabel()
+        't [s]'
+        """
+        plt = optional_import("matplotlib.pyplot", "plot", "plotting")
         if not names:
             raise ModelError("name the signals to plot, e.g. res.plot('w1', 'w2')")
         if ax is None:
@@ -265,7 +327,7 @@ class _Compiled:
         """`value` in the mode's symbols; other names are shared parameters of the run."""
         try:
             expr = (parse_expression(value) if isinstance(value, str)
-                    else sympy.sympify(value))
+                    else as_expression(value))
         except Exception as error:  # noqa: BLE001 - reported with the transition's name
             raise ModelError(f"{what}: {error}") from None
         for _ in range(3):  # outputs may use dependent states
@@ -381,14 +443,17 @@ class HybridSystem:
     def simulate(self, t: Any, mode: str, x0: Mapping[Any, Any] | None = None,
                  inputs: Mapping[Any, Any] | None = None,
                  params: Mapping[Any, Any] | None = None, method: str | None = None,
-                 rtol: float = 1e-8, atol: float = 1e-10, max_step: float = np.inf,
-                 max_transitions: int = 1000) -> HybridResult:
+                 rtol: float | None = None, atol: float | None = None,
+                 max_step: float | None = None, max_transitions: int = 1000, *,
+                 options: SolverOptions | None = None, first_step: float | None = None,
+                 max_steps: int | None = None, partial: bool = False) -> HybridResult:
         """Integrate mode by mode from `mode`, switching where guards cross zero.
 
         Parameters
         ----------
-        t : float, (t0, t_end) or array
-            End time, span (1001 evenly spaced outputs) or output times (absolute).
+        t : float or array_like
+            A number ``T``: [0, T] on the default grid; an array: exactly those (absolute)
+            output times, as for `bondsim.simulate.run.simulate`.
         mode : str
             The initial mode.
         x0 : mapping, optional
@@ -396,11 +461,13 @@ class HybridSystem:
         inputs, params : mapping, optional
             By name, for all modes; each mode takes the ones it has. Inputs are functions of
             absolute time (numbers, callables, signals or signal text).
-        method, rtol, atol, max_step
-            As for `System.simulate` (tighter tolerances by default: the switching times
-            and the states carried over depend on them).
+        method, rtol, atol, max_step, first_step, max_steps, options
+            Solver settings, as for `simulate` (one `SolverOptions`, with its defaults; the
+            switching times and the states carried over follow the tolerances).
         max_transitions : int
             Stop with an error after this many switches (chattering).
+        partial : bool
+            On a solver failure, return the run so far with ``success`` False.
 
         Returns
         -------
@@ -411,11 +478,23 @@ class HybridSystem:
         ModelError
             For an unknown mode, input or parameter name.
         SimulationError
-            When no alternative's condition holds at a switch, or on chattering.
+            When no alternative's condition holds at a switch, on chattering, or when a
+            mode's integration fails.
+
+        Examples
+        --------
+        >>> import bondsim as bs
+        >>> tank = bs.EquationModel("der(h) = 1").system()
+        >>> res = HybridSystem({"fill": tank}, [Transition("fill", "fill", "h - 1", 1,
+        ...                    reset={"h": 0})]).simulate(2.5, "fill")
+        >>> [round(switch[0], 6) for switch in res.transitions], res.success
+        ([1.0, 2.0], True)
         """
         if mode not in self.modes:
             raise ModelError(f"no mode {mode!r}; the modes are {', '.join(self.modes)}")
-        times = _times(t)
+        opts = solver_options(options, method=method, rtol=rtol, atol=atol,
+                              max_step=max_step, first_step=first_step, max_steps=max_steps)
+        times = time_grid(t)
         inputs, params = dict(inputs or {}), dict(params or {})
         for what, given, attr in (("input", inputs, "inputs"), ("parameter", params, "params")):
             known = {s.name for m in self.modes.values() for s in getattr(m.system, attr)}
@@ -432,52 +511,70 @@ class HybridSystem:
             raise ModelError(f"the transitions use {', '.join(missing)}, which no mode's "
                              "System has: give their values in params=")
         shared = {p: float(by_name[p.name]) for p in self.shared_params}
+        resolved: dict[str, tuple[Any, RunValues]] = {}
+
+        def values_of(name: str) -> tuple[Any, RunValues]:
+            """The mode's compiled code and values, resolved once per run."""
+            if name not in resolved:
+                current = self.modes[name]
+                system = current.system
+                compiled = compile_system(system)
+                resolved[name] = (compiled, RunValues.resolve(
+                    system, params=_subset(params, list(system.params)) | dict(current.params),
+                    inputs=_subset(inputs, system.inputs), compiled=compiled))
+            return resolved[name]
+
         system = self.modes[mode].system
-        x = np.zeros(len(system.states))
-        for symbol, value in resolve_values(x0, system.states, "state").items():
-            x[system.states.index(symbol)] = float(value)
+        x = RunValues.resolve(system, params=_subset(params, list(system.params))
+                              | dict(self.modes[mode].params),
+                              x0=x0, inputs=_subset(inputs, system.inputs)).x0
 
         t_now, t_end = float(times[0]), float(times[-1])
-        self._check_start(mode, t_now, x, inputs, params, shared)
+        self._check_start(mode, t_now, x, values_of(mode)[1], shared)
         segments: list[ModeSegment] = []
         switches: list[tuple[float, str, str, str]] = []
+        stats = SolverStats(opts.method or "")
         span = max(t_end - t_now, 1.0)
+        status, message = 0, "reached the end"
         while True:
             current = self.modes[mode]
             system = current.system
-            own_inputs = _subset(inputs, system.inputs)
-            own_params = _subset(params, list(system.params)) | dict(current.params)
+            compiled, values = values_of(mode)
             groups = self._groups[mode]
-            events = [Event(g.xreplace(shared), direction=d, terminal=True, name=f"#{k}")
-                      for k, (g, d, _) in enumerate(groups)]
+            events = [Event(g.xreplace(shared), direction=d, terminal=True,
+                            name=f"guard of {', '.join(tr.label for tr, _, _ in members)}")
+                      for g, d, members in groups]
+            index = {id(event): k for k, event in enumerate(events)}
             keep = times[(times > t_now) & (times <= t_end)]
             grid = np.union1d(np.concatenate([[t_now], keep]),
                               np.linspace(t_now, t_end, 3))
-            res = system.simulate(grid, x0=x, inputs=own_inputs, params=own_params,
-                                  method=method, rtol=rtol, atol=atol, max_step=max_step,
-                                  events=events)
-            stopped = res.status == 1 and res.events and res.events[-1][0].startswith("#")
-            t_stop = float(res.events[-1][1]) if stopped else t_end
+            res = _integrate(system, compiled, grid, replace(values, x0=np.array(x, float)),
+                             opts.resolved(system.is_dae), events, partial)
+            stats = stats + res.stats if stats.method else res.stats
+            guard = (res.events[-1].event if res.status == 1 and res.events else None)
+            stopped = guard is not None and id(guard) in index
+            t_stop = float(res.t[-1]) if res.status < 0 else (
+                float(res.events[-1].t) if stopped else t_end)
             mask = np.isin(res.t, keep) | (res.t == t_now) | (res.t == t_stop)
             res = _slice(res, mask)
             segments.append(ModeSegment(mode, t_now, t_stop, res))
-            if not stopped:
-                status, message = 0, "reached the end"
+            if res.status < 0:
+                status, message = -1, f"mode {mode!r}: {res.message}"
                 break
-            group = groups[int(res.events[-1][0][1:])]
+            if not stopped:
+                break
+            group = groups[index[id(guard)]]
             x_before = res.x[:, -1]
             chosen = None
             for tr, resets, condition in group[2]:
-                src_values = shared | self._values(current, t_stop, x_before, own_inputs,
-                                                   own_params)
+                src_values = shared | self._values(current, t_stop, x_before, values)
                 x_new = np.array([float(e.xreplace(src_values)) for e in resets])
                 if condition is None:
                     chosen = (tr, x_new)
                     break
                 target = self.modes[tr.target]
-                dst_values = shared | self._values(
-                    target, t_stop, x_new, _subset(inputs, target.system.inputs),
-                    _subset(params, list(target.system.params)) | dict(target.params))
+                dst_values = shared | self._values(target, t_stop, x_new,
+                                                   values_of(tr.target)[1])
                 if bool(condition.xreplace(dst_values)):
                     chosen = (tr, x_new)
                     break
@@ -492,23 +589,21 @@ class HybridSystem:
                 raise SimulationError(f"more than {max_transitions} transitions by t = "
                                       f"{t_now:g} (chattering?); the last was {tr.label}")
             if t_end - t_now <= 1e-12 * span:  # switched at the very end
-                status, message = 0, "reached the end"
                 break
         t_all = np.concatenate([s.result.t for s in segments])
         modes = np.concatenate([np.full(s.result.t.size, s.mode, dtype=object)
                                 for s in segments])
-        return HybridResult(t_all, modes, tuple(segments), tuple(switches), status, message)
+        return HybridResult(t_all, modes, tuple(segments), tuple(switches), status, message,
+                            stats)
 
-    def _check_start(self, mode: str, t0: float, x: np.ndarray, inputs: Mapping,
-                     params: Mapping, shared: Mapping) -> None:
+    def _check_start(self, mode: str, t0: float, x: np.ndarray, values: RunValues,
+                     shared: Mapping) -> None:
         """Warn when a directed guard of the initial mode is already past its crossing: a
         stuck clutch whose torque is above the static limit never sees the limit crossed."""
         current = self.modes[mode]
-        values = shared | self._values(current, t0, x, _subset(inputs, current.system.inputs),
-                                       _subset(params, list(current.system.params))
-                                       | dict(current.params))
+        numbers = shared | self._values(current, t0, x, values)
         for guard, direction, members in self._groups[mode]:
-            value = float(guard.xreplace(values))
+            value = float(guard.xreplace(numbers))
             if direction * value > 0:
                 labels = ", ".join(tr.label for tr, _, _ in members)
                 warnings.warn(f"the initial mode {mode!r} starts past the guard of {labels} "
@@ -516,29 +611,37 @@ class HybridSystem:
                               "that transition cannot happen first; is the initial mode "
                               "consistent?", stacklevel=3)
 
-    def _values(self, mode: HybridMode, t: float, x: np.ndarray, inputs: Mapping,
-                params: Mapping) -> dict[sympy.Symbol, float]:
-        """Numbers for every symbol of the mode at one instant."""
-        from .signals import as_signal
-
+    @staticmethod
+    def _values(mode: HybridMode, t: float, x: np.ndarray,
+                values: RunValues) -> dict[sympy.Symbol, float]:
+        """Numbers for every symbol of the mode at one instant, from its resolved values."""
         system = mode.system
-        values: dict[sympy.Basic, float] = {system.time: t}
-        values |= dict(zip(system.states, map(float, x)))
-        given = resolve_values(inputs, system.inputs, "input")
-        values |= {u: float(as_signal(given.get(u, 0.0))(t)) for u in system.inputs}
-        chosen = system.params | resolve_values(params, list(system.params), "parameter")
-        missing = [p.name for p, v in chosen.items() if v is None]
-        if missing:
-            raise ModelError(f"mode {mode.name!r}: parameter(s) {', '.join(missing)} have no "
-                             "value; give them in params=")
-        values |= {p: float(v) for p, v in chosen.items()}
-        return values
+        numbers: dict[sympy.Basic, float] = {system.time: t}
+        numbers |= dict(zip(system.states, map(float, x)))
+        numbers |= dict(zip(system.inputs, map(float, values.u(t))))
+        numbers |= dict(zip(system.params, values.params))
+        return numbers
 
 
 def simulate_hybrid(modes: Sequence[HybridMode] | Mapping[str, Any],
                     transitions: Sequence[Transition], t: Any, mode: str,
                     **options: Any) -> HybridResult:
     """``HybridSystem(modes, transitions).simulate(t, mode, **options)``.
+
+    Parameters
+    ----------
+    modes : sequence of HybridMode, or mapping of name -> System or HybridMode
+    transitions : sequence of Transition
+    t : float or array_like
+        End time or output times.
+    mode : str
+        The initial mode.
+    **options
+        As for `HybridSystem.simulate`.
+
+    Returns
+    -------
+    HybridResult
 
     Examples
     --------

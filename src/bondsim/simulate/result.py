@@ -8,7 +8,8 @@ from typing import Any
 import numpy as np
 import sympy
 
-from ..core.errors import ModelError, SimulationError
+from ..core.errors import SimulationError
+from .response import SolverStats, TimeResponse
 
 __all__ = ["SimResult", "EnergyBalance"]
 
@@ -43,8 +44,8 @@ class EnergyBalance:
 
 
 @dataclass(frozen=True)
-class SimResult:
-    """The result of `System.simulate`.
+class SimResult(TimeResponse):
+    """The result of `System.simulate`: a `TimeResponse` of a System.
 
     Attributes
     ----------
@@ -52,14 +53,22 @@ class SimResult:
         Output times.
     x, u, y, z : ndarray
         States, inputs, outputs and algebraic variables, one row per variable.
+    system : System
+        The simulated model.
+    params : list of float
+        The parameter vector of the run.
     status : int
-        0: reached the end; 1: stopped by a terminal event.
+        0: reached the end; 1: stopped by a terminal event (or after
+        `bondsim.config.MAX_EVENTS` events); -1: the integration failed and the result holds
+        what was reached (only with ``partial=True``; otherwise it raises).
     message : str
-    stats : dict
-        ``nfev``, ``njev``, ``nlu``, ``steps`` (accepted), ``rejected`` (None where the solver
-        does not say), ``events`` and ``wall_time`` in seconds.
-    events : list of (str, float, ndarray)
-        Event name, time and the state just before it.
+    stats : SolverStats
+        ``method``, ``nfev``, ``njev``, ``nlu``, ``steps`` (accepted), ``rejected``,
+        ``events`` and ``wall_time`` in seconds (see `bondsim.simulate.solvers` for what
+        each method counts).
+    events : list of EventRecord
+        Each unpacks as ``(name, time, state just before)``; ``record.event`` is the
+        `Event` itself.
 
     Examples
     --------
@@ -68,6 +77,8 @@ class SimResult:
     >>> res = bg.state_equations().simulate(5, inputs={"E": 1}, params={"R1": 1, "C1": 1})
     >>> round(float(res["q_C1"][-1]), 4)  # 1 - exp(-5)
     0.9933
+    >>> res.success, res.stats["steps"] > 0
+    (True, True)
     """
 
     t: np.ndarray
@@ -79,46 +90,51 @@ class SimResult:
     params: list = field(repr=False)
     status: int = 0
     message: str = ""
-    stats: dict = field(default_factory=dict)
+    stats: SolverStats = field(default_factory=SolverStats)
     events: list = field(default_factory=list)
 
-    @property
-    def success(self) -> bool:
-        return self.status >= 0
+    def _groups(self) -> dict[str, dict[str, np.ndarray]]:
+        system = self.system
+        return {kind: {s.name: values[i] for i, s in enumerate(symbols)}
+                for kind, symbols, values in (("states", system.states, self.x),
+                                              ("inputs", system.inputs, self.u),
+                                              ("outputs", system.outputs, self.y),
+                                              ("algebraic", system.algebraic, self.z))}
 
     def _rows(self) -> dict[str, np.ndarray]:
-        rows = {}
-        for symbols, values in ((self.system.states, self.x), (self.system.inputs, self.u),
-                                (self.system.outputs, self.y), (self.system.algebraic, self.z)):
-            rows.update({s.name: values[i] for i, s in enumerate(symbols)})
+        rows: dict[str, np.ndarray] = {}
+        for kind in ("states", "inputs", "outputs", "algebraic"):
+            rows.update(self._groups()[kind])
         return rows
 
-    @property
-    def states(self) -> dict[str, np.ndarray]:
-        return {s.name: self.x[i] for i, s in enumerate(self.system.states)}
-
-    @property
-    def inputs(self) -> dict[str, np.ndarray]:
-        return {s.name: self.u[i] for i, s in enumerate(self.system.inputs)}
-
-    @property
-    def outputs(self) -> dict[str, np.ndarray]:
-        return {s.name: self.y[i] for i, s in enumerate(self.system.outputs)}
-
-    def __getitem__(self, name: Any) -> np.ndarray:
-        """A state, input, output, algebraic variable or dependent state by name or symbol."""
-        key = getattr(name, "name", name)
-        rows = self._rows()
-        if key in rows:
-            return rows[key]
+    def _missing(self, key: Any) -> np.ndarray:
         for symbol, expr in self.system.dependent.items():
             if symbol.name == key:
                 return self.evaluate(expr)
-        raise KeyError(f"no signal {key!r}; the result has {', '.join(rows)}")
+        raise KeyError(f"no signal {key!r}; the result has {', '.join(self._rows())}")
 
     def evaluate(self, expr: Any) -> np.ndarray:
         """Any expression of the model's variables (dependent states included) along the
-        trajectory."""
+        trajectory.
+
+        Parameters
+        ----------
+        expr : str or sympy.Expr
+            Text is parsed by the safe expression parser.
+
+        Returns
+        -------
+        numpy.ndarray
+
+        Examples
+        --------
+        >>> import sympy
+        >>> from bondsim import System
+        >>> x = sympy.Symbol("x")
+        >>> res = System([x], [-x]).simulate([0.0, 1.0], x0={"x": 2.0})
+        >>> res.evaluate("x**2")[0]
+        4.0
+        """
         return self._evaluate([expr])[0]
 
     def _evaluate(self, exprs: list) -> np.ndarray:
@@ -133,36 +149,29 @@ class SimResult:
                          for k, t in enumerate(self.t)], dtype=float).reshape(
                              self.t.size, len(exprs)).T
 
-    def to_dataframe(self):
-        """A pandas DataFrame indexed by time, one column per signal (needs pandas)."""
-        try:
-            import pandas as pd
-        except ImportError:
-            raise ModelError("to_dataframe needs pandas: pip install pandas") from None
-        return pd.DataFrame(self._rows(), index=pd.Index(self.t, name="t"))
-
-    def plot(self, *names: str, units: dict[str, str] | None = None, axes=None):
-        """Plot the named signals (default: outputs, else states) against time.
-
-        Signals with the same unit share a panel; see `bondsim.viz.plots.simulation_plot`,
-        which also overlays several runs. Returns the list of matplotlib Axes (needs the
-        ``[plot]`` extra).
-        """
-        from ..viz.plots import simulation_plot
-
-        return simulation_plot(self, list(names) or None, units=units, axes=axes)
-
     def energy_balance(self) -> EnergyBalance:
         """Audit the energy of a bond-graph model along the trajectory.
 
         The powers are integrated over the output times (Simpson's rule), so the residual
         reflects the solver's error only where the outputs resolve the fastest transient.
 
+        Returns
+        -------
+        EnergyBalance
+
         Raises
         ------
         SimulationError
             When the model carries no energy terms (not a bond graph) or a nonlinear storage
             law could not be integrated symbolically.
+
+        Examples
+        --------
+        >>> import bondsim as bs
+        >>> bg = bs.BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> C:C1")
+        >>> res = bg.state_equations().simulate(5, inputs={"E": 1}, params={"R1": 1, "C1": 1})
+        >>> res.energy_balance().relative_residual < 1e-3
+        True
         """
         energy = self.system.energy
         if energy is None:
