@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -28,6 +28,7 @@ import scipy.linalg
 
 from ..core.errors import ModelError
 from ..core.system import LinearSystem
+from ..simulate.response import SolverStats, TimeResponse, time_grid
 from .arithmetic import as_linear_system, float_matrices, numeric_system
 
 __all__ = [
@@ -43,8 +44,8 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class Response:
-    """A time response; unpacks as ``t, y``.
+class Response(TimeResponse):
+    """An exact time response of an LTI system: a `TimeResponse` that unpacks as ``t, y``.
 
     Attributes
     ----------
@@ -60,11 +61,22 @@ class Response:
         Inputs, inputs x time (or inputs x experiments x time).
     kind : str
         ``"initial"``, ``"impulse"``, ``"step"``, ``"sinusoidal"``, ``"damped sinusoidal"``,
-        ``"forced"``.
-    outputs, states, inputs : tuple of str
-        Names, in the order of the first axis of `y`, `x`, `u`.
+        ``"forced"``, ``"total"``.
+    output_names, state_names, input_names : tuple of str
+        Names, in the order of the first axis of `y`, `x`, `u`. (``.outputs``, ``.states``
+        and ``.inputs`` are name -> trajectory, as for every `TimeResponse`.)
     free, forced : Response or None
         The two parts of a total response (from `total_response`).
+    status, message, stats
+        Always a success; ``stats.method`` is ``"expm"`` (no integrator: ``steps`` counts
+        the intervals between output times, and there are no function evaluations).
+
+    Examples
+    --------
+    >>> lin = LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+    >>> t, y = step_response(lin, 5)
+    >>> t.size, round(float(y[-1]), 4), sorted(step_response(lin, 5).outputs)
+    (1001, 0.9933, ['y0'])
     """
 
     t: np.ndarray
@@ -72,31 +84,58 @@ class Response:
     x: np.ndarray
     u: np.ndarray
     kind: str
-    outputs: tuple[str, ...]
-    states: tuple[str, ...]
-    inputs: tuple[str, ...]
+    output_names: tuple[str, ...]
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
     free: Response | None = field(default=None, repr=False)
     forced: Response | None = field(default=None, repr=False)
+    status: int = 0
+    message: str = "exact"
+    stats: SolverStats = field(default_factory=lambda: SolverStats("expm"))
 
-    def __iter__(self) -> Iterator[np.ndarray]:
-        return iter((self.t, self.y))
+    _what = "output, state or input"
 
     def _full(self, values: np.ndarray, count: int) -> np.ndarray:
         return values.reshape(count, -1, self.t.size) if count else values
 
-    def __getitem__(self, name: str) -> np.ndarray:
-        """The trajectory of the output, state or input called `name`."""
-        for names, values in ((self.outputs, self.y), (self.states, self.x),
-                              (self.inputs, self.u)):
-            if name in names:
-                full = self._full(values, len(names))
-                row = full[names.index(name)]
-                return row[0] if row.shape[0] == 1 else row
-        known = ", ".join(self.outputs + self.states + self.inputs)
-        raise KeyError(f"no output, state or input {name!r}; known: {known}")
+    def _groups(self) -> dict[str, dict[str, np.ndarray]]:
+        groups = {}
+        for kind, names, values in (("outputs", self.output_names, self.y),
+                                    ("states", self.state_names, self.x),
+                                    ("inputs", self.input_names, self.u)):
+            full = self._full(np.asarray(values), len(names))
+            groups[kind] = {name: (full[i][0] if full[i].shape[0] == 1 else full[i])
+                            for i, name in enumerate(names)}
+        groups["algebraic"] = {}
+        return groups
 
-    def plot(self, **kwargs: Any):
-        """Plot every output against time (see `bondsim.viz.plots.response_plot`)."""
+    def _experiment_names(self) -> list[str]:
+        return list(self.input_names)
+
+    def plot(self, *names: str, **kwargs: Any):
+        """Plot the named signals, or every output (see `bondsim.viz.plots.response_plot`).
+
+        Parameters
+        ----------
+        *names : str
+            Signals to plot on their own panels; none: every output in one panel.
+        **kwargs
+            Passed to `response_plot` (without names) or to `TimeResponse.plot`.
+
+        Returns
+        -------
+        matplotlib Axes, or a list of them when names are given
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> lin = LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+        >>> step_response(lin, 5).plot().get_title()
+        'step response'
+        """
+        if names:
+            return super().plot(*names, **kwargs)
         from ..viz.plots import response_plot
 
         return response_plot(self, **kwargs)
@@ -128,12 +167,9 @@ class _Propagator:
 
 
 def _times(t: Any) -> np.ndarray:
-    t = np.atleast_1d(np.asarray(t, dtype=float))
-    if t.ndim != 1 or t.size == 0:
-        raise ModelError("t must be a non-empty 1-D sequence of times")
-    if np.any(np.diff(t) <= 0):
-        raise ModelError("t must be strictly increasing")
-    return t
+    """The one time rule (`bondsim.simulate.response.time_grid`): a number T is [0, T] on
+    the default grid, an array exactly those times."""
+    return time_grid(t)
 
 
 def _prepare(lin: LinearSystem, params: Mapping | None, what: str):
@@ -188,7 +224,11 @@ def _result(num: LinearSystem, t, X, U, kind: str) -> Response:
     Y = np.einsum("ij,jkt->ikt", C, X) + np.einsum("ij,jkt->ikt", D, U)
     return Response(t, _squeeze(Y), _squeeze(X), _squeeze(U), kind,
                     tuple(x.name for x in num.outputs), tuple(x.name for x in num.states),
-                    tuple(x.name for x in num.inputs))
+                    tuple(x.name for x in num.inputs), stats=_exact_stats(t))
+
+
+def _exact_stats(t: np.ndarray) -> SolverStats:
+    return SolverStats("expm", nfev=0, njev=0, nlu=0, steps=max(t.size - 1, 0), rejected=0)
 
 
 def _exosystem_response(num, A, B, t, start, S, w0, H, x0, experiments):
@@ -220,8 +260,9 @@ def initial_response(lin: LinearSystem, t: Sequence[float], x0: Any,
     Parameters
     ----------
     lin : LinearSystem
-    t : sequence of float
-        Increasing times, ``t >= 0``.
+    t : float or sequence of float
+        An end time T (then [0, T] on `bondsim.config.GRID_POINTS` points) or increasing
+        times ``t >= 0``.
     x0 : mapping or sequence
         Initial state, by name or in state order; missing names are zero.
     params : mapping, optional
@@ -257,7 +298,8 @@ def impulse_response(lin: LinearSystem, t: Sequence[float], t0: float = 0.0,
     Parameters
     ----------
     lin : LinearSystem
-    t : sequence of float
+    t : float or sequence of float
+        An end time T (then [0, T] on `bondsim.config.GRID_POINTS` points) or the times.
     t0 : float, optional
         Time of the impulse; the system is at rest before it.
     input : str or int, optional
@@ -299,7 +341,8 @@ def step_response(lin: LinearSystem, t: Sequence[float], t0: float = 0.0,
     Parameters
     ----------
     lin : LinearSystem
-    t : sequence of float
+    t : float or sequence of float
+        An end time T (then [0, T] on `bondsim.config.GRID_POINTS` points) or the times.
     t0 : float, optional
         Step time.
     amplitude : float, optional
@@ -336,8 +379,8 @@ def sinusoidal_response(lin: LinearSystem, t: Sequence[float], omega: float,
     Parameters
     ----------
     lin : LinearSystem
-    t : sequence of float
-        Times ``>= 0``.
+    t : float or sequence of float
+        An end time T (then [0, T] on the default grid) or times ``>= 0``.
     omega : float
         Angular frequency in rad/s.
     amplitude, phase : float, optional
@@ -372,8 +415,8 @@ def damped_sinusoidal_response(lin: LinearSystem, t: Sequence[float], omega: flo
     Parameters
     ----------
     lin : LinearSystem
-    t : sequence of float
-        Times ``>= 0``.
+    t : float or sequence of float
+        An end time T (then [0, T] on the default grid) or times ``>= 0``.
     omega : float
         Angular frequency in rad/s.
     m : float
@@ -448,8 +491,9 @@ def forced_response(lin: LinearSystem, t: Sequence[float],
     Parameters
     ----------
     lin : LinearSystem
-    t : sequence of float
-        Increasing sample times; need not be uniform.
+    t : float or sequence of float
+        An end time T (then [0, T] on the default grid) or increasing sample times; need
+        not be uniform.
     u : array_like or callable, optional
         Inputs x samples (1-D for a single input), a constant or one constant per input,
         or a function of time that is sampled at `t`.
@@ -517,9 +561,7 @@ def total_response(lin: LinearSystem, t: Sequence[float], u: Any = 0.0, x0: Any 
     """
     t = _times(t)
     free = forced_response(lin, t - t[0], 0.0, x0, params)
-    free = Response(t, free.y, free.x, free.u, "initial", free.outputs, free.states,
-                    free.inputs)
+    free = replace(free, t=t, kind="initial")
     forced = forced_response(lin, t, u, None, params)
     total = forced_response(lin, t, u, x0, params)
-    return Response(t, total.y, total.x, total.u, "total", total.outputs, total.states,
-                    total.inputs, free=free, forced=forced)
+    return replace(total, kind="total", free=free, forced=forced)

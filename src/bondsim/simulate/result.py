@@ -132,7 +132,7 @@ class SimResult(TimeResponse):
         >>> from bondsim import System
         >>> x = sympy.Symbol("x")
         >>> res = System([x], [-x]).simulate([0.0, 1.0], x0={"x": 2.0})
-        >>> res.evaluate("x**2")[0]
+        >>> float(res.evaluate("x**2")[0])
         4.0
         """
         return self._evaluate([expr])[0]
@@ -170,7 +170,7 @@ class SimResult(TimeResponse):
         >>> import bondsim as bs
         >>> bg = bs.BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> C:C1")
         >>> res = bg.state_equations().simulate(5, inputs={"E": 1}, params={"R1": 1, "C1": 1})
-        >>> res.energy_balance().relative_residual < 1e-3
+        >>> bool(res.energy_balance().relative_residual < 1e-3)
         True
         """
         energy = self.system.energy

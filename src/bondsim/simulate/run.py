@@ -153,7 +153,7 @@ def simulate(
     >>> round(float(res["x"][-1]), 5), res.t.size  # exp(-2) on the default grid
     (0.13534, 1001)
     >>> res = simulate(System([x], [x**2]), 2, x0={"x": 1}, partial=True)
-    >>> res.success, res.t[-1] < 1.0
+    >>> res.success, bool(res.t[-1] < 1.0)
     (False, True)
     """
     if not isinstance(system, System):

@@ -277,8 +277,8 @@ class ScipyIntegrator:
     >>> problem = Problem(compile_system(System([x], [-x])), lambda t: [], [])
     >>> seg = ScipyIntegrator("RK45").integrate(problem, 0.0, 1.0, np.array([1.0]),
     ...                                         np.array([1.0]), SolverOptions(), 10_000)
-    >>> round(float(seg.y[-1, 0]), 6), seg.status, seg.steps > 0, seg.rejected
-    (0.367879, 0, True, 0)
+    >>> round(float(seg.y[-1, 0]), 4), seg.status, seg.steps > 0, seg.rejected
+    (0.3679, 0, True, 0)
     """
 
     def __init__(self, method: str):

@@ -13,10 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from ..core.errors import ModelError
+from ..core.errors import ModelError, optional_import
 from ..core.symbols import resolve_values
 from ..core.system import System
 from .compiled import compile_system
+from .run import simulate, solver_options
 
 __all__ = ["sweep", "SweepTable"]
 
@@ -53,11 +54,23 @@ class SweepTable:
         return [{k: v[i] for k, v in self.columns.items()} for i in range(len(self))]
 
     def to_dataframe(self):
-        """A pandas DataFrame of the table (needs pandas)."""
-        try:
-            import pandas as pd
-        except ImportError:
-            raise ModelError("to_dataframe needs pandas: pip install pandas") from None
+        """A pandas DataFrame of the table.
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        MissingDependency
+            Without pandas.
+
+        Examples
+        --------
+        >>> SweepTable({"k": np.array([1.0, 2.0])}).to_dataframe().shape
+        (2, 1)
+        """
+        pd = optional_import("pandas", "pandas", "to_dataframe")
         return pd.DataFrame(self.columns)
 
 
@@ -125,7 +138,7 @@ def _run(params: dict, system: System | None = None, options: dict | None = None
     metrics = metrics if metrics is not None else _WORKER["metrics"]
     row: dict[str, Any] = {}
     try:
-        result = system.simulate(params=params, **options)
+        result = simulate(system, params=params, **options)
         for name, metric in metrics.items():
             row[name] = float(metric(result))
         row["error"] = ""
@@ -181,7 +194,8 @@ def sweep(
     progress : bool, optional
         Show a progress bar on stderr; default for sweeps of more than 20 runs.
     **options
-        Passed to `System.simulate` (``x0``, ``inputs``, ``method``, ``rtol``, ...).
+        Passed to `bondsim.simulate.run.simulate` (``x0``, ``inputs``, ``events``,
+        ``options`` or the solver keywords ``method``, ``rtol``, ...).
 
     Returns
     -------
@@ -197,9 +211,13 @@ def sweep(
     [0.3679, 0.1353]
     """
     unknown = set(options) - {"x0", "inputs", "method", "rtol", "atol", "max_step",
-                              "events", "z0", "backend"}
+                              "first_step", "max_steps", "options", "events", "z0", "backend"}
     if unknown:
         raise ModelError(f"sweep got unknown option(s) {', '.join(sorted(unknown))}")
+    settings = {k: options.pop(k) for k in ("method", "rtol", "atol", "max_step",
+                                            "first_step", "max_steps") if k in options}
+    # one SolverOptions for every run, checked before any run starts
+    options["options"] = solver_options(options.pop("options", None), **settings)
     names, runs = _runs(system, space, samples, seed)
     if metrics is None:
         metrics = {f"final({s.name})": f"final({s.name})" for s in system.states}
