@@ -18,6 +18,14 @@ t = sympy.Symbol("t")
 def derivative_symbol(state: sympy.Symbol) -> sympy.Symbol:
     """The symbol standing for d(state)/dt, printed as ``dq_k/dt``.
 
+    Parameters
+    ----------
+    state : sympy.Symbol
+
+    Returns
+    -------
+    sympy.Symbol
+
     Examples
     --------
     >>> derivative_symbol(sympy.Symbol("q_k"))
@@ -27,7 +35,21 @@ def derivative_symbol(state: sympy.Symbol) -> sympy.Symbol:
 
 
 def symbol_names(symbols: Iterable[sympy.Symbol]) -> list[str]:
-    """Names of `symbols`, in order."""
+    """Names of `symbols`, in order.
+
+    Parameters
+    ----------
+    symbols : iterable of sympy.Symbol
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> symbol_names(sympy.symbols("q_k p_m"))
+    ['q_k', 'p_m']
+    """
     return [s.name for s in symbols]
 
 
@@ -56,7 +78,10 @@ def resolve_values(
     Raises
     ------
     ModelError
-        For an unknown key or a sequence of the wrong length.
+        For an unknown key (the message lists the known names) or a sequence of the wrong
+        length.
+    TypeError
+        For values that are neither a mapping nor a sequence.
 
     Examples
     --------
@@ -66,6 +91,10 @@ def resolve_values(
     """
     if values is None:
         return {}
+    if isinstance(values, str | bytes) or not isinstance(values, Mapping | Sequence):
+        if not hasattr(values, "__iter__") or isinstance(values, str | bytes):
+            raise TypeError(f"{what} values must be a mapping of name -> value or a sequence, "
+                            f"got {type(values).__name__}")
     by_name = {s.name: s for s in symbols}
     if isinstance(values, Mapping):
         resolved = {}
