@@ -32,6 +32,15 @@ class EnergyBalance:
     relative_residual : float
         `max_residual` over the largest energy flow or swing of a single store, for a
         scale-free check (conservative systems included).
+
+    Examples
+    --------
+    >>> import bondsim as bs
+    >>> rc = bs.BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> C:C1")
+    >>> res = rc.state_equations().simulate(3, inputs={"E": 1}, params={"R1": 1, "C1": 1})
+    >>> balance = res.energy_balance()
+    >>> isinstance(balance, EnergyBalance), bool(balance.max_residual < 1e-4)
+    (True, True)
     """
 
     t: np.ndarray

@@ -135,6 +135,11 @@ class Segment:
 class Integrator(Protocol):
     """An integrator adapter: one method, one call per stretch of a run.
 
+    Attributes
+    ----------
+    method : str
+        The method's name, one of `bondsim.simulate.options.METHODS`.
+
     Examples
     --------
     >>> isinstance(integrator("RK45"), Integrator)
@@ -145,8 +150,37 @@ class Integrator(Protocol):
 
     def integrate(self, problem: Problem, t0: float, t1: float, y0: np.ndarray,
                   t_out: np.ndarray, options: SolverOptions, max_steps: int) -> Segment:
-        """Integrate `problem` from ``(t0, y0)`` to `t1`, sampling at `t_out` (times in
-        ``(t0, t1]``), in at most `max_steps` steps."""
+        """Integrate `problem` from ``(t0, y0)`` to `t1`, sampling at `t_out`.
+
+        Parameters
+        ----------
+        problem : Problem
+        t0, t1 : float
+            The stretch.
+        y0 : numpy.ndarray
+            The solution at `t0`.
+        t_out : numpy.ndarray
+            Output times in ``(t0, t1]``.
+        options : SolverOptions
+        max_steps : int
+            Steps this stretch may take; running out is a failed `Segment` (status -1).
+
+        Returns
+        -------
+        Segment
+
+        Examples
+        --------
+        >>> import sympy
+        >>> from bondsim import System
+        >>> from bondsim.simulate.compiled import compile_system
+        >>> x = sympy.Symbol("x")
+        >>> problem = Problem(compile_system(System([x], [-x])), lambda t: [], [])
+        >>> seg = integrator("BDF").integrate(problem, 0.0, 10.0, np.array([1.0]),
+        ...                                   np.array([10.0]), SolverOptions(), 5)
+        >>> seg.status, seg.steps, seg.message.split(":")[1].strip()
+        (-1, 5, 'max_steps = 5 steps taken before the end time 10')
+        """
         ...  # pragma: no cover
 
 
@@ -301,6 +335,18 @@ class ScipyIntegrator:
         Returns
         -------
         Segment
+
+        Examples
+        --------
+        >>> import sympy
+        >>> from bondsim import System
+        >>> from bondsim.simulate.compiled import compile_system
+        >>> x = sympy.Symbol("x")
+        >>> problem = Problem(compile_system(System([x], [x**2])), lambda t: [], [])
+        >>> seg = ScipyIntegrator("RK45").integrate(problem, 0.0, 2.0, np.array([1.0]),
+        ...                                         np.array([2.0]), SolverOptions(), 10_000)
+        >>> seg.status, round(seg.t_end, 2)  # 1/(1 - t) blows up at t = 1
+        (-1, 1.0)
         """
         import scipy.integrate as integrate
 
@@ -470,13 +516,25 @@ class SundialsIntegrator:
         ------
         MissingDependency
             Without scikit-sundae.
+
+        Examples
+        --------
+        >>> import sympy
+        >>> from bondsim import System
+        >>> from bondsim.simulate.compiled import compile_system
+        >>> x, z = sympy.symbols("x z")
+        >>> dae = System([x], [-z], algebraic=[z], residuals=[z - 2 * x])
+        >>> problem = Problem(compile_system(dae), lambda t: [], [])
+        >>> seg = SundialsIntegrator("IDA").integrate(problem, 0.0, 1.0, np.array([1.0, 0.0]),
+        ...                                           np.array([1.0]), SolverOptions(), 10_000)
+        >>> np.round(seg.y[-1], 4).tolist()  # exp(-2), 2 exp(-2)
+        [0.1353, 0.2707]
         """
-        sksundae = optional_import("sksundae", "dae", f"method {self.method!r}")
-        import sksundae.cvode  # noqa: F401 - the submodules hold the solvers
-        import sksundae.ida  # noqa: F401
+        # the package first: a cached submodule would hide that the package is gone
+        optional_import("sksundae", "dae", f"method {self.method!r}")
+        cvode = optional_import("sksundae.cvode", "dae", f"method {self.method!r}")
 
         model, u, p = problem.model, problem.u, problem.p
-        n, m = model.n_states, model.n_algebraic
         trace = _Trace()
         counts = {"nfev": 0, "njev": 0, "nlu": None, "steps": 0, "rejected": 0}
         # the solver's own step loop per call; ours bounds the whole stretch
@@ -510,7 +568,7 @@ class SundialsIntegrator:
                     first = _initial_step(lambda t, y: model.rhs(t, y, u(t), p), t0, y0, t1,
                                           1, options.rtol, options.atol)
                     counts["nfev"] += 2
-                solver = sksundae.cvode.CVODE(rhsfn, jacfn=jacfn,
+                solver = cvode.CVODE(rhsfn, jacfn=jacfn,
                                               first_step=min(first, t1 - t0), **kwargs)
                 start = solver.init_step(t0, y0)
             else:
@@ -594,7 +652,7 @@ class SundialsIntegrator:
 
     def _ida(self, model, u, p, t0, t1, y0, trace, counts, options, kwargs):
         """An IDA solver of ``F = [x' - f; r] = 0`` and its start."""
-        sksundae = optional_import("sksundae", "dae", "method 'IDA'")
+        ida = optional_import("sksundae.ida", "dae", "method 'IDA'")
         n, m = model.n_states, model.n_algebraic
 
         def resfn(t, y, yp, res):
@@ -628,7 +686,7 @@ class SundialsIntegrator:
             if m:
                 kwargs = kwargs | {"algebraic_idx": list(range(n, n + m)),
                                    "calc_initcond": "yp0", "calc_init_dt": (t1 - t0) * 1e-3}
-            solver = sksundae.ida.IDA(resfn, jacfn=jacfn, **kwargs)
+            solver = ida.IDA(resfn, jacfn=jacfn, **kwargs)
         return solver, solver.init_step(t0, y0, yp0)
 
 
