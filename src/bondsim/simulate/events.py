@@ -138,6 +138,7 @@ def compile_events(events, system: System, compiled) -> list[tuple[Event, Callab
 
     Examples
     --------
+    >>> import numpy as np
     >>> from bondsim.simulate.compiled import compile_system
     >>> x = sympy.Symbol("x")
     >>> system = System([x], [-x])
