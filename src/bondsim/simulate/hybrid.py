@@ -524,10 +524,7 @@ class HybridSystem:
                     inputs=_subset(inputs, system.inputs), compiled=compiled))
             return resolved[name]
 
-        system = self.modes[mode].system
-        x = RunValues.resolve(system, params=_subset(params, list(system.params))
-                              | dict(self.modes[mode].params),
-                              x0=x0, inputs=_subset(inputs, system.inputs)).x0
+        x = values_of(mode)[1].with_states(self.modes[mode].system, x0).x0
 
         t_now, t_end = float(times[0]), float(times[-1])
         self._check_start(mode, t_now, x, values_of(mode)[1], shared)

@@ -7,11 +7,10 @@ stage (the compiled code, the solver, events, the result) reads the numbers from
 
 from __future__ import annotations
 
-import cmath
 import math
 import numbers
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -146,7 +145,7 @@ class RunValues:
             compiled = compile_system(system)
         p = tuple(float(v) for v in compiled.parameters(given))
         for symbol, value in zip(system.params, p):
-            if not math.isfinite(value) or isinstance(value, complex) or cmath.isnan(value):
+            if not math.isfinite(value):
                 raise ModelError(f"parameter {symbol.name} evaluates to {value!r}; give a "
                                  "finite value")
         states = _vector(x0, system.states, "state")
@@ -173,3 +172,26 @@ class RunValues:
 
         breakpoints = tuple(sorted({float(b) for s in signals for b in s.breakpoints}))
         return cls(p, states, algebraic, signals, u, breakpoints)
+
+    def with_states(self, system: System, x0: Any) -> RunValues:
+        """The same values from other initial states (by name, symbol or position).
+
+        Parameters
+        ----------
+        system : System
+            The System these values were resolved for.
+        x0 : mapping, sequence or None
+
+        Returns
+        -------
+        RunValues
+
+        Examples
+        --------
+        >>> import sympy
+        >>> x = sympy.Symbol("x")
+        >>> system = System([x], [-x])
+        >>> RunValues.resolve(system).with_states(system, {"x": 3}).x0.tolist()
+        [3.0]
+        """
+        return replace(self, x0=_vector(x0, system.states, "state"))
