@@ -2,9 +2,11 @@
 
 A clutch that slips or sticks, a diode that conducts or blocks, a ball in flight or in contact:
 each mode is a System of its own (the modes may differ in order), and a transition leaves a
-mode when its guard expression crosses zero. The run is integrated mode by mode with
-`System.simulate` and terminal events, the state is carried over (mapped) at every switch, and
-the segments are joined into one `HybridResult` with the mode history.
+mode when its guard expression crosses zero. The run is integrated mode by mode by the same
+back end as `simulate` (each mode's values resolved once, one `SolverOptions` for all), with a
+terminal event per guard, identified by the event object; the state is carried over (mapped)
+at every switch, and the segments are joined into one `HybridResult` (a `TimeResponse`) with
+the mode history.
 """
 
 from __future__ import annotations
