@@ -172,3 +172,36 @@ def test_plot(companion):
     res = step_response(companion((2, 3), (1, 3, 2)), T)
     ax = res.plot()
     assert ax.get_lines()[0].get_xdata().size == T.size
+
+
+def test_a_number_is_the_default_grid_from_zero():
+    """Issue 12: one time rule; ``step_response(lin, 5)`` is [0, 5] on the default grid,
+    as ``simulate(5)`` is (before, the number was a single time)."""
+    from bondsim import config
+
+    lin = LinearSystem([[-2.0]], [[1.0]], [[4.0]], [[0.0]])
+    t, y = step_response(lin, 5)
+    np.testing.assert_array_equal(t, np.linspace(0, 5, config.GRID_POINTS))
+    np.testing.assert_allclose(y, 2 * (1 - np.exp(-2 * t)), atol=1e-12)
+    t, y = impulse_response(lin, 1.5)
+    assert t[0] == 0.0 and t[-1] == 1.5
+    with pytest.raises(ModelError, match="positive"):
+        step_response(lin, -1)
+
+
+def test_responses_are_time_responses_with_named_trajectories():
+    from bondsim.simulate.response import TimeResponse
+
+    A = np.array([[-1.0, 0.0], [1.0, -2.0]])
+    lin = LinearSystem(A, np.eye(2), np.eye(2), np.zeros((2, 2)), inputs=["u1", "u2"],
+                       outputs=["ya", "yb"])
+    one = step_response(lin, T, input="u2")
+    assert isinstance(one, TimeResponse) and one.success
+    assert one.output_names == ("ya", "yb") and list(one.outputs) == ["ya", "yb"]
+    np.testing.assert_allclose(one.outputs["yb"], 0.5 * (1 - np.exp(-2 * T)), atol=1e-12)
+    assert list(one.inputs) == ["u1", "u2"] and set(one.states) == set(one.state_names)
+    assert one.stats["method"] == "expm" and one.stats["steps"] == T.size - 1
+    both = step_response(lin, T)  # one experiment per input
+    frame = both.to_dataframe()
+    assert "ya[u1]" in frame.columns and "yb[u2]" in frame.columns
+    np.testing.assert_allclose(frame["yb[u2]"], 0.5 * (1 - np.exp(-2 * T)), atol=1e-12)

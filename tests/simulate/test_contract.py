@@ -249,9 +249,11 @@ def test_max_events_comes_from_config(monkeypatch):
     g = sympy.Symbol("g")
     fall = System([x, F], [F, -g])
     bounce = Event("x", direction=-1, reset={"F": "-0.9*F"})
-    with pytest.warns(UserWarning, match="stopped after 3 events"):
-        res = simulate(fall, 10.0, x0={"x": 1.0}, params={"g": 9.81}, events=[bounce])
-    assert res.status == 1 and len(res.events) == 3
+    with pytest.raises(SimulationError, match=r"stopped at t = [\d.]+ after 3 events"):
+        simulate(fall, 10.0, x0={"x": 1.0}, params={"g": 9.81}, events=[bounce])
+    res = simulate(fall, 10.0, x0={"x": 1.0}, params={"g": 9.81}, events=bounce,
+                   partial=True)
+    assert not res.success and len(res.events) == 3 and res.t[-1] < 10.0
 
 
 # --- values resolved once ----------------------------------------------------------------

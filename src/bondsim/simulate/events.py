@@ -132,9 +132,10 @@ def compile_events(events, system: System, compiled) -> list[tuple[Event, Callab
 
     Raises
     ------
+    TypeError
+        For an object that is not an `Event`.
     ModelError
-        For an object that is not an `Event`, or a condition or reset that uses names the
-        model lacks.
+        For a condition or reset that uses names the model lacks.
 
     Examples
     --------
@@ -148,9 +149,11 @@ def compile_events(events, system: System, compiled) -> list[tuple[Event, Callab
     2.0
     """
     out = []
+    if isinstance(events, Event):
+        events = [events]
     for event in events or ():
         if not isinstance(event, Event):
-            raise ModelError(f"events must be bondsim Event objects, got {event!r}")
+            raise TypeError(f"events must be bondsim Event objects, got {event!r}")
         if callable(event.condition) and not isinstance(event.condition, sympy.Basic):
             user = event.condition
 

@@ -67,9 +67,10 @@ class SimResult(TimeResponse):
     params : list of float
         The parameter vector of the run.
     status : int
-        0: reached the end; 1: stopped by a terminal event (or after
-        `bondsim.config.MAX_EVENTS` events); -1: the integration failed and the result holds
-        what was reached (only with ``partial=True``; otherwise it raises).
+        0: reached the end; 1: stopped by a terminal event; -1: the integration failed or
+        was cut short (the step limit, `bondsim.config.MAX_EVENTS` events, a non-finite
+        value) and the result holds what was reached (only with ``partial=True``;
+        otherwise the run raises `SimulationError`).
     message : str
     stats : SolverStats
         ``method``, ``nfev``, ``njev``, ``nlu``, ``steps`` (accepted), ``rejected``,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import time
-import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -233,10 +232,12 @@ def _integrate(system: System, compiled: CompiledSystem, times: np.ndarray,
             log.append(EventRecord(spec, t_now, y_now[:n].copy()))
             if spec.terminal:
                 status, message = 1, f"stopped by event {spec.label!r} at t = {t_now:g}"
-            elif len(log) >= config.MAX_EVENTS:
-                status, message = 1, (f"stopped after {config.MAX_EVENTS} events at "
-                                      f"t = {t_now:g} (bondsim.config.MAX_EVENTS)")
-                warnings.warn(message, stacklevel=3)
+            elif len(log) >= config.MAX_EVENTS:  # a truncated run is not a success
+                status, message = -1, (f"stopped at t = {t_now:g} after {config.MAX_EVENTS} "
+                                       "events (bondsim.config.MAX_EVENTS; is an event "
+                                       "chattering?)")
+                if not partial:
+                    raise SimulationError(message)
             else:
                 y_now[:n] = reset(t_now, y_now, u(t_now), p)[:n]
         if status:
