@@ -267,3 +267,24 @@ def test_run_values_resolve_names_and_symbols_once():
         values.params = (1.0,)
     with pytest.raises(TypeError, match="params must be a mapping"):
         RunValues.resolve(system, params=[1.0])
+
+
+@pytest.mark.parametrize("method", ["CVODE", "IDA"])
+def test_sundials_counts_from_the_solver_loop_equal_the_stepped_counts(method):
+    """The fast path reads steps and rejections off the evaluation times; stepping one
+    internal step at a time counts them directly. A jump the solver is not told about
+    forces rejections."""
+    from bondsim.simulate.compiled import compile_system
+    from bondsim.simulate.solvers import Problem, SundialsIntegrator
+
+    system = System([x], [-x + F], inputs=[F])
+    problem = Problem(compile_system(system), lambda t: [0.0 if t < 1.234 else 50.0], [])
+    runs = [SundialsIntegrator(method, one_step=one).integrate(
+        problem, 0.0, 3.0, np.array([1.0]), np.linspace(0, 3, 301)[1:], SolverOptions(),
+        10**6) for one in (False, True)]
+    fast, stepped = runs
+    assert fast.rejected > 0
+    assert (fast.steps, fast.rejected, fast.nfev) == (stepped.steps, stepped.rejected,
+                                                     stepped.nfev)
+    np.testing.assert_array_equal(fast.t, stepped.t)
+    np.testing.assert_allclose(fast.y, stepped.y, rtol=1e-12)

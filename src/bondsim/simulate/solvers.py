@@ -31,6 +31,7 @@ rejected steps).
 
 from __future__ import annotations
 
+import bisect
 import math
 import warnings
 from collections.abc import Callable, Sequence
@@ -242,6 +243,44 @@ class _Trace:
         return max(len(self.times), 1)
 
 
+class _StepLimit(Exception):
+    """Raised from the model's function when a stretch has used its steps."""
+
+
+@dataclass
+class _Attempts:
+    """Accepted and rejected steps of a solver that is not stepped one at a time, from the
+    times at which it evaluates the model: every evaluation of one attempt is at its trial
+    time ``tn + h``; an attempt followed by one at an earlier time was rejected, one followed
+    by a later time was accepted (evaluations at the last accepted time, as CVODE makes
+    after repeated failures and IDA at its initial condition, belong to no attempt)."""
+
+    accepted_end: float
+    limit: int
+    current: float | None = None
+    steps: int = 0
+    rejected: int = 0
+
+    def note(self, t: float) -> None:
+        if t == self.current or t == self.accepted_end:
+            return
+        if self.current is None:
+            self.current = t
+        elif t < self.current:
+            self.rejected += 1
+            self.current = t
+        else:
+            self.steps += 1
+            self.accepted_end, self.current = self.current, t
+            if self.steps >= self.limit:
+                raise _StepLimit
+
+    def finish(self) -> None:
+        if self.current is not None:
+            self.steps += 1
+            self.accepted_end, self.current = self.current, None
+
+
 def _raised(method: str, t: float, error: Exception) -> tuple[int, str]:
     """Status and message for an exception out of the model's code during a step: a
     division by zero or an overflow is a non-finite solution (-2), anything else a failure."""
@@ -389,64 +428,71 @@ class ScipyIntegrator:
             counts["njev"] = int(getattr(solver, "njev", 0))
             counts["nlu"] = int(getattr(solver, "nlu", 0))
 
-        while solver.status == "running":
-            if counts["steps"] >= max_steps:
-                status, message = -1, (f"{self.method} stopped at t = {solver.t:.6g}: "
-                                       f"max_steps = {max_steps} steps taken before the "
-                                       f"end time {t1:g}")
-                break
-            t_old = solver.t
-            trace.start(t_old)
-            try:
-                with np.errstate(all="ignore"):
+        out_list = t_out.tolist()
+        with np.errstate(all="ignore"):  # overflow is seen in the solution, not warned
+            while solver.status == "running":
+                if counts["steps"] >= max_steps:
+                    status, message = -1, (f"{self.method} stopped at t = {solver.t:.6g}: "
+                                           f"max_steps = {max_steps} steps taken before the "
+                                           f"end time {t1:g}")
+                    break
+                t_old = solver.t
+                trace.start(t_old)
+                try:
                     reason = solver.step()
-            except _ARITHMETIC + (SimulationError,) as error:
-                trace.recording = False
-                status, message = _raised(self.method, t_old, error)
-                break
-            attempts = trace.attempts(self.method, stages)
-            if solver.status == "failed":
-                status, message = -1, f"{self.method} failed at t = {t_old:.6g}: {reason}"
-                break
-            counts["steps"] += 1
-            counts["rejected"] += attempts - 1
-            t_new, y_new = solver.t, solver.y
-            t_end, y_end = t_new, y_new.copy()
-            if not np.all(np.isfinite(y_new)):
-                status, message = -2, f"the solution is not finite at t = {t_new:.6g}"
-                break
-            dense = None
-            stop_at = None
-            if events:
-                g_new = np.array([g(t_new, y_new) for g in events], dtype=float)
-                indices = _active(g_old, g_new, directions)
-                if indices.size:
-                    dense = solver.dense_output()
-                    for te, i in _locate(events, indices, t_old, t_new, dense):
-                        if events[i].terminal:
-                            stop_at, event = te, i
-                            break
-                        passing.append((i, te, dense(te)))
-                g_old = g_new
-            limit = t_new if stop_at is None else stop_at
-            while k < t_out.size and (t_out[k] <= limit if stop_at is None
-                                      else t_out[k] < limit):
-                if t_out[k] == t_new:
-                    sample = y_new.copy()
+                except _ARITHMETIC + (SimulationError,) as error:
+                    trace.recording = False
+                    status, message = _raised(self.method, t_old, error)
+                    break
+                attempts = trace.attempts(self.method, stages)
+                if solver.status == "failed":
+                    status, message = -1, f"{self.method} failed at t = {t_old:.6g}: {reason}"
+                    break
+                counts["steps"] += 1
+                counts["rejected"] += attempts - 1
+                t_new, y_new = solver.t, solver.y
+                t_end, y_end = t_new, y_new  # each step makes a new array
+                if not math.isfinite(y_new.sum()) and not np.isfinite(y_new).all():
+                    status, message = -2, f"the solution is not finite at t = {t_new:.6g}"
+                    break
+                dense = None
+                stop_at = None
+                if events:
+                    g_new = np.array([g(t_new, y_new) for g in events], dtype=float)
+                    indices = _active(g_old, g_new, directions)
+                    if indices.size:
+                        dense = solver.dense_output()
+                        for te, i in _locate(events, indices, t_old, t_new, dense):
+                            if events[i].terminal:
+                                stop_at, event = te, i
+                                break
+                            passing.append((i, te, dense(te)))
+                    g_old = g_new
+                if stop_at is None:
+                    upto = bisect.bisect_right(out_list, t_new, k)
                 else:
-                    dense = dense or solver.dense_output()
-                    sample = dense(t_out[k])
-                times.append(float(t_out[k]))
-                values.append(sample)
-                k += 1
-            if stop_at is not None:
-                y_stop = y_new.copy() if stop_at == t_new else (dense or
-                                                                 solver.dense_output())(stop_at)
-                times.append(stop_at)
-                values.append(y_stop)
-                t_end, y_end = stop_at, y_stop
-                status, message = 1, f"stopped by an event at t = {stop_at:.6g}"
-                break
+                    upto = bisect.bisect_left(out_list, stop_at, k)
+                if upto > k:  # the step's outputs, from its dense output at once
+                    chunk = t_out[k:upto]
+                    if upto - k == 1 and out_list[k] == t_new:
+                        samples = y_new[None, :].copy()
+                    else:
+                        dense = dense or solver.dense_output()
+                        samples = np.asarray(dense(chunk), dtype=float).reshape(
+                            y_new.size, chunk.size).T
+                        if out_list[upto - 1] == t_new:
+                            samples[-1] = y_new
+                    times.extend(out_list[k:upto])
+                    values.extend(samples)
+                    k = upto
+                if stop_at is not None:
+                    y_stop = y_new.copy() if stop_at == t_new else (dense or
+                                                                     solver.dense_output())(stop_at)
+                    times.append(stop_at)
+                    values.append(y_stop)
+                    t_end, y_end = stop_at, y_stop
+                    status, message = 1, f"stopped by an event at t = {stop_at:.6g}"
+                    break
         tally()
         return _finish(times, values, t_end, y_end, status, message, event, passing, counts)
 
@@ -474,9 +520,17 @@ class SundialsIntegrator:
     """CVODE (BDF) and IDA from SUNDIALS through scikit-sundae (the ``[dae]`` extra), stepped
     one internal step at a time; output times are interpolated by the solver itself.
 
+    The solver runs its own loop over the output times (fast); steps and rejections are
+    then read from the times at which it evaluates the model (see `_Attempts`). A stretch
+    that fails or runs out of steps is integrated again one internal step at a time, which
+    gives the time reached and the samples up to it; ``one_step=True`` always does so.
+
     Parameters
     ----------
     method : {"CVODE", "IDA"}
+    one_step : bool
+        Step one internal step at a time from Python (slower; the counts are then read from
+        each step).
 
     Examples
     --------
@@ -491,8 +545,9 @@ class SundialsIntegrator:
     (0.36788, True, True)
     """
 
-    def __init__(self, method: str):
+    def __init__(self, method: str, one_step: bool = False):
         self.method = method
+        self.one_step = one_step
 
     def integrate(self, problem: Problem, t0: float, t1: float, y0: np.ndarray,
                   t_out: np.ndarray, options: SolverOptions, max_steps: int) -> Segment:
@@ -532,12 +587,19 @@ class SundialsIntegrator:
         """
         # the package first: a cached submodule would hide that the package is gone
         optional_import("sksundae", "dae", f"method {self.method!r}")
-        cvode = optional_import("sksundae.cvode", "dae", f"method {self.method!r}")
+        y0 = np.array(y0, dtype=float)
+        if not self.one_step:
+            segment = self._solve(problem, t0, t1, y0, t_out, options, max_steps)
+            if segment is not None:
+                return segment
+        return self._stepped(problem, t0, t1, y0, t_out, options, max_steps)
 
+    def _build(self, problem: Problem, t0: float, t1: float, y0: np.ndarray,
+               options: SolverOptions, max_steps: int, note: Callable, counts: dict,
+               terminal: Sequence[bool]):
+        """A solver whose model calls `note(t)` at each evaluation, and IDA's start rates
+        (None for CVODE)."""
         model, u, p = problem.model, problem.u, problem.p
-        trace = _Trace()
-        counts = {"nfev": 0, "njev": 0, "nlu": None, "steps": 0, "rejected": 0}
-        # the solver's own step loop per call; ours bounds the whole stretch
         kwargs: dict[str, Any] = {"rtol": options.rtol, "atol": options.atol,
                                   "max_num_steps": max(int(max_steps), 1)}
         if math.isfinite(options.max_step):
@@ -548,33 +610,78 @@ class SundialsIntegrator:
                 values = np.asarray(y)
                 out[:] = [g(t, values) for g in events]
 
-            eventsfn.terminal = [True] * len(events)
+            eventsfn.terminal = list(terminal)
             eventsfn.direction = [g.direction for g in events]
             kwargs["eventsfn"], kwargs["num_events"] = eventsfn, len(events)
-        y0 = np.array(y0, dtype=float)
+        if self.method == "IDA":
+            return self._ida(model, u, p, t0, t1, y0, note, counts, options, kwargs)
+        cvode = optional_import("sksundae.cvode", "dae", "method 'CVODE'")
+
+        def rhsfn(t, y, yp):
+            counts["nfev"] += 1
+            note(t)
+            yp[:] = model.rhs(t, np.asarray(y), u(t), p)
+
+        def jacfn(t, y, yp, JJ):
+            counts["njev"] += 1
+            JJ[:, :] = model.jac(t, np.asarray(y), u(t), p, sparse=False)
+
+        first = options.first_step
+        if first is None:  # the estimate scipy's methods use; CVODE's own probes the model
+            first = _initial_step(lambda t, y: model.rhs(t, y, u(t), p), t0, y0, t1, 1,
+                                  options.rtol, options.atol)
+            counts["nfev"] += 2
+        return cvode.CVODE(rhsfn, jacfn=jacfn, first_step=min(first, t1 - t0), **kwargs), None
+
+    def _solve(self, problem: Problem, t0: float, t1: float, y0: np.ndarray,
+               t_out: np.ndarray, options: SolverOptions, max_steps: int) -> Segment | None:
+        """The stretch in the solver's own loop; None when it did not end well (the caller
+        then steps it one step at a time for the time reached and the samples)."""
+        counts = {"nfev": 0, "njev": 0, "nlu": None, "steps": 0, "rejected": 0}
+        log = _Attempts(accepted_end=t0, limit=max_steps)
+        events = problem.events
         try:
-            if self.method == "CVODE":
-                def rhsfn(t, y, yp):
-                    counts["nfev"] += 1
-                    trace.note(t)
-                    yp[:] = model.rhs(t, np.asarray(y), u(t), p)
+            solver, yp0 = self._build(problem, t0, t1, y0, options, max_steps, log.note,
+                                      counts, [bool(g.terminal) for g in events])
+            tspan = np.concatenate([[t0], t_out[t_out < t1], [t1]])
+            with np.errstate(all="ignore"):
+                sol = solver.solve(tspan, y0) if yp0 is None else solver.solve(tspan, y0, yp0)
+        except _ARITHMETIC + (SimulationError, RuntimeError, _StepLimit):
+            return None
+        times, values = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
+        if not sol.success or not np.isfinite(values).all():
+            return None
+        log.finish()
+        event, passing = None, []
+        if sol.t_events is not None:
+            for te, fired, ye in zip(sol.t_events, sol.i_events, sol.y_events):
+                for i in np.flatnonzero(fired):
+                    if events[i].terminal and event is None and te == times[-1]:
+                        event = int(i)
+                    else:
+                        passing.append((int(i), float(te), np.asarray(ye, dtype=float)))
+        if tspan.size == 2:  # the solver returned every internal step: keep the ends
+            times, values = times[[0, -1]], values[[0, -1]]
+        counts["steps"], counts["rejected"] = log.steps, log.rejected
+        status, message = 0, "reached the end"
+        if event is not None:
+            status, message = 1, f"stopped by an event at t = {times[-1]:.6g}"
+        return _finish(list(times), list(values), times[-1], values[-1], status, message,
+                       event, passing, counts)
 
-                def jacfn(t, y, yp, JJ):
-                    counts["njev"] += 1
-                    JJ[:, :] = model.jac(t, np.asarray(y), u(t), p, sparse=False)
-
-                first = options.first_step
-                if first is None:
-                    first = _initial_step(lambda t, y: model.rhs(t, y, u(t), p), t0, y0, t1,
-                                          1, options.rtol, options.atol)
-                    counts["nfev"] += 2
-                solver = cvode.CVODE(rhsfn, jacfn=jacfn,
-                                              first_step=min(first, t1 - t0), **kwargs)
-                start = solver.init_step(t0, y0)
-            else:
-                solver, start = self._ida(model, u, p, t0, t1, y0, trace, counts, options,
-                                          kwargs)
-        except _ARITHMETIC + (RuntimeError,) as error:
+    def _stepped(self, problem: Problem, t0: float, t1: float, y0: np.ndarray,
+                 t_out: np.ndarray, options: SolverOptions, max_steps: int) -> Segment:
+        """The stretch one internal step at a time: the counts are read off each step, a
+        failure or a non-finite solution is seen at the step that makes it."""
+        trace = _Trace()
+        counts = {"nfev": 0, "njev": 0, "nlu": None, "steps": 0, "rejected": 0}
+        events = problem.events
+        try:
+            # every event stops the solver's own loop; this loop decides which are terminal
+            solver, yp0 = self._build(problem, t0, t1, y0, options, max_steps, trace.note,
+                                      counts, [True] * len(events))
+            start = solver.init_step(t0, y0) if yp0 is None else solver.init_step(t0, y0, yp0)
+        except _ARITHMETIC + (RuntimeError, SimulationError) as error:
             return _finish([t0], [y0], t0, y0, -1, f"{self.method} failed to start at "
                            f"t = {t0:g}: {error}", None, [], counts)
         if not start.success:
@@ -650,14 +757,14 @@ class SundialsIntegrator:
                 break
         return _finish(times, values, t_now, y_now, status, message, event, passing, counts)
 
-    def _ida(self, model, u, p, t0, t1, y0, trace, counts, options, kwargs):
-        """An IDA solver of ``F = [x' - f; r] = 0`` and its start."""
+    def _ida(self, model, u, p, t0, t1, y0, note, counts, options, kwargs):
+        """An IDA solver of ``F = [x' - f; r] = 0`` and its start rates."""
         ida = optional_import("sksundae.ida", "dae", "method 'IDA'")
         n, m = model.n_states, model.n_algebraic
 
         def resfn(t, y, yp, res):
             counts["nfev"] += 1
-            trace.note(t)
+            note(t)
             y = np.asarray(y)
             res[:n] = np.asarray(yp[:n]) - model.rhs(t, y, u(t), p)
             res[n:] = model.residuals(t, y, u(t), p)
@@ -687,7 +794,7 @@ class SundialsIntegrator:
                 kwargs = kwargs | {"algebraic_idx": list(range(n, n + m)),
                                    "calc_initcond": "yp0", "calc_init_dt": (t1 - t0) * 1e-3}
             solver = ida.IDA(resfn, jacfn=jacfn, **kwargs)
-        return solver, solver.init_step(t0, y0, yp0)
+        return solver, yp0
 
 
 def _ida_pattern(model):
