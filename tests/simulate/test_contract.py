@@ -67,7 +67,7 @@ def test_division_by_zero_in_the_equations_is_not_a_success():
 
 def test_output_dividing_by_zero_is_not_a_success():
     system = System([x], [sympy.Integer(1)], outputs=["y"], g=[1 / x])
-    with pytest.raises(SimulationError, match="outputs are not finite at t = 0"):
+    with pytest.raises(SimulationError, match="the output y is not finite at t = 0"):
         simulate(system, [0.0, 0.5, 1.0], x0={"x": 0.0})
     res = simulate(system, [0.0, 0.5, 1.0], x0={"x": 0.0}, partial=True)
     assert not res.success and "t = 0" in res.message

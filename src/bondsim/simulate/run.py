@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -252,8 +253,8 @@ def _integrate(system: System, compiled: CompiledSystem, times: np.ndarray,
                   np.array(out_y, dtype=float).reshape(len(out_t), -1), u, p, status,
                   message, stats, log)
     if res.success and not _finite(res):
-        where = _first_nonfinite(res)
-        message = f"the outputs are not finite at t = {where:g}"
+        name, where = _first_nonfinite(res)
+        message = f"{name} is not finite at t = {where:g}"
         k = int(np.searchsorted(res.t, where))
         reason = _diagnose(compiled, where, np.concatenate([res.x[:, k], res.z[:, k]]),
                            res.u[:, k], p)
@@ -261,8 +262,6 @@ def _integrate(system: System, compiled: CompiledSystem, times: np.ndarray,
             message += f": {reason}"
         if not partial:
             raise SimulationError(message)
-        from dataclasses import replace
-
         res = replace(res, status=-1, message=message)
     return res
 
@@ -271,9 +270,21 @@ def _finite(res: SimResult) -> bool:
     return all(np.all(np.isfinite(a)) for a in (res.x, res.u, res.y, res.z))
 
 
-def _first_nonfinite(res: SimResult) -> float:
-    bad = ~np.isfinite(np.vstack([res.x, res.u, res.y, res.z])).all(axis=0)
-    return float(res.t[np.argmax(bad)])
+def _first_nonfinite(res: SimResult) -> tuple[str, float]:
+    """The first signal (in time, then in order) that is NaN or infinite, and when."""
+    names = list(res._rows())
+    values = np.vstack([res.x, res.u, res.y, res.z])
+    bad = ~np.isfinite(values)
+    k = int(np.argmax(bad.any(axis=0)))
+    return f"the {_kind(res, names[int(np.argmax(bad[:, k]))])}", float(res.t[k])
+
+
+def _kind(res: SimResult, name: str) -> str:
+    for kind, label in (("states", "state"), ("inputs", "input"), ("outputs", "output"),
+                        ("algebraic", "algebraic variable")):
+        if name in res._groups()[kind]:
+            return f"{label} {name}"
+    return name  # pragma: no cover
 
 
 def _diagnose(compiled: CompiledSystem, t: float, y: np.ndarray, u_values, p) -> str | None:
