@@ -288,3 +288,20 @@ def test_sundials_counts_from_the_solver_loop_equal_the_stepped_counts(method):
                                                      stepped.nfev)
     np.testing.assert_array_equal(fast.t, stepped.t)
     np.testing.assert_allclose(fast.y, stepped.y, rtol=1e-12)
+
+
+def test_sweeps_and_hybrid_runs_take_the_same_solver_options():
+    table = bs.sweep(decay(), {"k": [1.0, 2.0]}, 1.0, {"x_end": "final(x)"}, x0={"x": 1.0},
+                     options=SolverOptions(method="Radau", rtol=1e-10, atol=1e-12),
+                     processes=1)
+    np.testing.assert_allclose(table["x_end"], np.exp([-1.0, -2.0]), rtol=1e-8)
+    with pytest.raises(TypeError, match="not both"):
+        bs.sweep(decay(), {"k": [1.0]}, 1.0, options=SolverOptions(), rtol=1e-8,
+                 processes=1)
+    tank = bs.EquationModel("der(h) = 1").system()
+    hybrid = HybridSystem({"fill": tank}, [Transition("fill", "fill", "h - 1", 1,
+                                                      reset={"h": 0})])
+    res = hybrid.simulate(1.5, "fill", options=SolverOptions(method="BDF"))
+    assert res.stats["method"] == "BDF"
+    with pytest.raises(TypeError, match="not both"):
+        hybrid.simulate(1.5, "fill", options=SolverOptions(), method="BDF")
