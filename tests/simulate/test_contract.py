@@ -5,6 +5,7 @@ bounded step count, counted steps and rejections for every method, one time rule
 `simulate` and the exact LTI responses, no NaN reported as success, values resolved once.
 """
 
+import re
 import sys
 
 import numpy as np
@@ -39,14 +40,14 @@ def test_blow_up_names_the_time_reached(method):
     """dx/dt = x**2, x(0) = 1 is 1/(1 - t): it blows up at t = 1, not "after t = 0"."""
     with pytest.raises(SimulationError, match=r"t = 0\.99\d*|t = 1\b") as info:
         simulate(System([x], [x**2]), 2, x0={"x": 1.0}, method=method)
-    reached = float(str(info.value).split("t = ")[1].split()[0].rstrip(":,"))
+    reached = float(re.findall(r"t = (\d[\d.e+-]*)", str(info.value))[-1].rstrip(".e+-"))
     assert 0.99 < reached <= 1.0
 
 
 def test_partial_result_of_a_blow_up():
     res = simulate(System([x], [x**2]), 2, x0={"x": 1.0}, partial=True)
     assert not res.success and res.status == -1
-    assert "not finite" in res.message or "failed" in res.message
+    assert "dx/dt = x**2: x**2 overflows" in res.message
     assert np.all(np.isfinite(res.x)) and 0.99 < res.t[-1] < 1.0
     early = res.t < 0.9
     np.testing.assert_allclose(res["x"][early], 1 / (1 - res.t[early]), rtol=1e-3)
@@ -67,7 +68,7 @@ def test_division_by_zero_in_the_equations_is_not_a_success():
 
 def test_output_dividing_by_zero_is_not_a_success():
     system = System([x], [sympy.Integer(1)], outputs=["y"], g=[1 / x])
-    with pytest.raises(SimulationError, match="the output y is not finite at t = 0"):
+    with pytest.raises(SimulationError, match="y = 1/x: the divisor x is zero at t = 0"):
         simulate(system, [0.0, 0.5, 1.0], x0={"x": 0.0})
     res = simulate(system, [0.0, 0.5, 1.0], x0={"x": 0.0}, partial=True)
     assert not res.success and "t = 0" in res.message

@@ -3,9 +3,9 @@
 Code is generated once per model: common subexpressions eliminated (``sympy.cse``), every
 variable renamed to a safe local, scalar ``math`` calls. Before it runs, the generated source is
 checked node by node to hold nothing but arithmetic on its own names (no user text ever reaches
-it), and it runs with only ``min``, ``max``, ``abs`` and ``float`` as builtins. Parameters are run-time arguments, so
-one compiled model serves every parameter set of a sweep, and it pickles (as its source text)
-to be shipped to worker processes.
+it), and it runs with only ``min``, ``max``, ``abs`` and ``float`` as builtins. Parameters are
+run-time arguments, so one compiled model serves every parameter set of a sweep, and it pickles
+(as its source text) to be shipped to worker processes.
 
 Every function of the expression whitelist (`bondsim.core.expressions`) compiles, on both back
 ends. The piecewise-constant ones (``heaviside``, ``sign``, ``floor``, ``ceiling``) are
