@@ -337,8 +337,8 @@ def _result(system, compiled: CompiledSystem, t, y, u, p, status, message, stats
             for k, tk in enumerate(t):
                 try:
                     outputs[k] = compiled.outputs(tk, y[k], inputs[k], p)
-                except (ZeroDivisionError, OverflowError, ValueError):
-                    outputs[k] = np.nan
+                except (ZeroDivisionError, OverflowError, ValueError, SimulationError):
+                    outputs[k] = np.nan  # reported, with its diagnosis, by the caller
     return SimResult(t=t, x=y[:, :n].T.copy(), u=inputs.T.copy(), y=outputs.T.copy(),
                      z=y[:, n:].T.copy(), system=system, params=p, status=status,
                      message=message, stats=stats, events=log)
