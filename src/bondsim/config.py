@@ -46,6 +46,10 @@ LAGRANGE_BLOWUP_OPS = 5_000  # operations beyond which a symbolic inverse is aba
 
 # --- reading text and files --------------------------------------------------------------------
 MAX_EXPRESSION_LENGTH = 10_000  # characters of one expression
-MAX_EXPRESSION_DEPTH = 100  # nesting levels of one expression
+MAX_EXPRESSION_DEPTH = 100  # nesting levels of one expression (or of one signal's text)
+MAX_EXPRESSION_DIGITS = 100  # digits of an integer written in an expression
+MAX_EXPRESSION_EXPONENT = 1000  # largest constant exponent of a power in an expression
+MAX_EXPRESSION_SECONDS = 2.0  # time to build one expression (sympy can be slow on constants)
+MAX_SIGNAL_LENGTH = 1_000_000  # characters of one signal's text (a table of ~10^4 points)
 MAX_FILE_BYTES = 5_000_000  # size of a model file or bond-list text
 MAX_LINE_LENGTH = 100_000  # characters of one line

@@ -12,7 +12,6 @@ The ``repr`` of a signal is its text form, e.g. ``0.5*sine(2, omega=3) + step(1,
 
 from __future__ import annotations
 
-import ast
 import inspect
 import math
 import numbers
@@ -26,7 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from bondsim import config
-from bondsim.core.errors import ModelError, ParseError, SimulationError
+from bondsim.core.errors import ModelError, SimulationError
+from bondsim.core.expressions import WhitelistParser
 
 __all__ = [
     "Signal",
@@ -45,8 +45,6 @@ __all__ = [
 
 Times = NDArray[np.float64]
 
-MAX_LENGTH = 1_000_000  # long enough for a table of some ten thousand points
-MAX_DEPTH = 100
 _EXTRAPOLATIONS = ("hold", "linear", "zero")
 
 
@@ -1195,7 +1193,9 @@ def parse_signal(text: str) -> Signal:
     Raises
     ------
     ParseError
-        With the column at fault, if the text is empty, too long, too deeply nested, not valid
+        With the column at fault, if the text is empty, longer than
+        `bondsim.config.MAX_SIGNAL_LENGTH`, nested deeper than
+        `bondsim.config.MAX_EXPRESSION_DEPTH`, not valid
         syntax, or uses anything outside the whitelist, or if a factory refuses its arguments.
     ModelError
         If `text` is not a str.
@@ -1215,185 +1215,123 @@ def parse_signal(text: str) -> Signal:
     """
     if not isinstance(text, str):
         raise ModelError(f"parse_signal() reads text, not {type(text).__name__}")
-    if len(text) > MAX_LENGTH:
-        raise ParseError(f"signal text is longer than {MAX_LENGTH} characters")
-    return _Parser(text).parse()
+    return _SignalParser(text).parse()
 
 
-_ARITHMETIC = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul}
-_FORBIDDEN = {
-    ast.Attribute: "attribute access is not allowed",
-    ast.Subscript: "subscripts are not allowed",
-    ast.Lambda: "lambda is not allowed",
-    ast.NamedExpr: "assignment is not allowed",
-    ast.Compare: "comparisons are not allowed",
-    ast.BoolOp: "'and' and 'or' are not allowed",
-    ast.IfExp: "conditional expressions are not allowed",
-    ast.JoinedStr: "f-strings are not allowed",
-    **dict.fromkeys((ast.List, ast.Tuple), "lists are allowed only as table(times, values)"),
-    **dict.fromkeys((ast.Set, ast.Dict), "collections are not allowed"),
-    **dict.fromkeys((ast.ListComp, ast.SetComp, ast.DictComp, ast.GeneratorExp),
-                    "comprehensions are not allowed"),
-}  # fmt: skip
 _KINDS = {"table": {"times": "list", "values": "list", "extrapolate": "word"}}
 
 Number = int | float
 
 
-class _Parser:
-    """One parse: the text and the column bookkeeping."""
+class _SignalParser(WhitelistParser):
+    """The signal dialect of the shared whitelist parser: calls of the factories, + - *."""
 
-    def __init__(self, text: str):
-        self.lead = len(text) - len(text.lstrip())
-        self.text = text.strip().replace("\r", " ").replace("\n", " ")
+    noun = "signal text"
+    within = "a signal"
+    length_limit = "MAX_SIGNAL_LENGTH"
+    operators = {"+": operator.add, "-": operator.sub, "*": operator.mul}
+    # Every binary operator is walked along the left spine, so that a long sum does not count
+    # as deep nesting; the ones outside `operators` are refused on the way.
+    chains = (("+", "-", "*", "/", "**", "//", "%", "@", "<<", ">>", "|", "&", "^"),)
+    keywords = True
+    hint = f"a signal is a number or a call of {_ALLOWED}"
+    callee_message = "only the signal factories can be called, by name"
+    forbidden = {
+        "conditional": "conditional expressions are not allowed",
+        "list": "lists are allowed only as table(times, values)",
+        "tuple": "lists are allowed only as table(times, values)",
+    }
 
-    def parse(self) -> Signal:
-        if not self.text:
-            raise ParseError("empty signal text", column=self.lead + 1)
-        if "#" in self.text:
-            raise self.error(self.text.index("#"), "'#' is not allowed in a signal")
-        try:
-            tree = ast.parse(self.text, mode="eval")
-        except SyntaxError as exc:
-            i = min(exc.offset - 1, len(self.text)) if exc.offset else len(self.text)
-            at = f"at '{self.text[i : i + 20]}'" if i < len(self.text) else f"in '{self.text[:40]}'"
-            raise self.error(i, f"{exc.msg} {at}") from None
-        except (MemoryError, RecursionError, ValueError):
-            raise ParseError(f"signal text is nested too deeply: '{self.text[:40]}'") from None
-        value = self.visit(tree.body, 1)
-        return value if isinstance(value, Signal) else self.build(constant, (value,), {}, tree.body)
-
-    def index(self, node: ast.AST, end: bool = False) -> int:
-        """Index in the text where `node` starts, or ends; ast counts UTF-8 bytes."""
-        offset = node.end_col_offset if end else node.col_offset
-        return len(self.text.encode()[:offset].decode(errors="ignore"))
-
-    def fragment(self, node: ast.AST) -> str:
+    def quote(self, node: Any) -> str:
         """The text of `node`, shortened and quoted for a message."""
-        text = self.text[self.index(node) : self.index(node, end=True)]
+        text = self.fragment(node)
         text = text if len(text) <= 60 else text[:57] + "..."
         return f'"{text}"' if "'" in text else f"'{text}'"
 
-    def error(self, where: int | ast.AST, message: str) -> ParseError:
-        i = where if isinstance(where, int) else self.index(where)
-        return ParseError(message, column=self.lead + i + 1)
+    def finish(self, value: Signal | Number, node: Any) -> Signal:
+        return value if isinstance(value, Signal) else self.build(constant, (value,), {}, node)
 
-    def refuse(self, node: ast.AST, message: str) -> ParseError:
-        hint = f"a signal is a number or a call of {_ALLOWED}"
-        return self.error(node, f"{message}: {self.fragment(node)}; {hint}")
+    def name(self, ident: str, node: Any) -> Signal:
+        if ident in _FACTORIES:
+            raise self.error(node, f"'{ident}' is a signal; call it, e.g. {ident}(1)")
+        raise self.refuse(node, f"unknown name '{ident}'")
 
-    def visit(self, node: ast.AST, depth: int) -> Signal | Number:
-        if depth > MAX_DEPTH:
-            raise self.error(node, f"signal text is nested more than {MAX_DEPTH} levels deep")
-        if isinstance(node, ast.BinOp):
-            # Walk a chain a + b + c ... along its left spine, so that a long sum does not
-            # count as deep nesting.
-            chain = []
-            while isinstance(node, ast.BinOp):
-                if type(node.op) not in _ARITHMETIC:
-                    raise self.refuse(node, "only + - * are allowed between signals and numbers")
-                chain.append(node)
-                node = node.left
-            value = self.visit(node, depth + 1)
-            for binop in reversed(chain):
-                value = self.arithmetic(binop, value, self.visit(binop.right, depth + 1))
-                # Refused as soon as it is too long: each sum copies its terms, so an
-                # unbounded one costs quadratic time.
-                if isinstance(value, Signal) and len(_terms(value)) > config.MAX_SIGNAL_TERMS:
-                    raise self.error(binop, f"a sum of more than {config.MAX_SIGNAL_TERMS} "
-                                     "signals; for sampled data use table(times, values)")
-            return value
-        if isinstance(node, ast.UnaryOp):
-            if not isinstance(node.op, ast.USub | ast.UAdd):
-                raise self.refuse(node, "only unary minus is allowed")
-            operand = self.visit(node.operand, depth + 1)
-            return -operand if isinstance(node.op, ast.USub) else operand
-        if isinstance(node, ast.Constant):
-            return self.number(node)
-        if isinstance(node, ast.Call):
-            return self.call(node, depth)
-        if isinstance(node, ast.Name):
-            if node.id in _FACTORIES:
-                raise self.error(node, f"'{node.id}' is a signal; call it, e.g. {node.id}(1)")
-            raise self.refuse(node, f"unknown name '{node.id}'")
-        raise self.refuse(node, _FORBIDDEN.get(type(node), f"{type(node).__name__} is not allowed"))
+    def operator_message(self, symbol: str, unary: bool) -> str:
+        if unary:
+            return "only unary minus is allowed"
+        return "only + - * are allowed between signals and numbers"
 
-    def arithmetic(self, node: ast.BinOp, left: Signal | Number, right: Signal | Number):
-        apply = _ARITHMETIC[type(node.op)]
+    def arguments_message(self, ident: str) -> str:
+        return "* and ** arguments are not allowed"
+
+    def constant_message(self, value: object, kind: str | None) -> str:
+        return f"{kind or 'constants like this'} are not allowed"
+
+    def combine(self, symbol: str, left: Signal | Number, right: Signal | Number, node: Any):
+        apply = self.operators[symbol]
         if isinstance(left, Signal) or isinstance(right, Signal):
             try:
-                return apply(left, right)
+                value = apply(left, right)
             except ModelError as exc:
-                raise self.error(node, f"{exc} in {self.fragment(node)}") from None
+                raise self.error(node, f"{exc} in {self.quote(node)}") from None
+            # Refused as soon as it is too long: each sum copies its terms, so an unbounded
+            # one costs quadratic time.
+            if len(_terms(value)) > config.MAX_SIGNAL_TERMS:
+                raise self.error(node, f"a sum of more than {config.MAX_SIGNAL_TERMS} "
+                                 "signals; for sampled data use table(times, values)")  # fmt: skip
+            return value
         try:
             value = apply(float(left), float(right))
         except OverflowError:
             value = math.inf
         if not math.isfinite(value):
-            raise self.error(node, f"number out of range: {self.fragment(node)}")
+            raise self.error(node, f"number out of range: {self.quote(node)}")
         return value
 
-    def number(self, node: ast.Constant) -> Number:
-        value = node.value
-        if type(value) is int:
-            # below 2**1024 but rounding to it would still overflow a double
-            if value.bit_length() > 1024 or abs(value) >= 2**1024 - 2**970:
-                raise self.error(node, f"number out of range: {self.fragment(node)}")
-            return value
-        if type(value) is float:
-            if not math.isfinite(value):
-                raise self.error(node, f"number out of range: {self.fragment(node)}")
-            return value
-        kind = {str: "strings", bytes: "bytes", complex: "imaginary numbers", bool: "booleans"}
-        raise self.refuse(node, f"{kind.get(type(value), 'constants like this')} are not allowed")
+    def number(self, value: Number, node: Any) -> Number:
+        if not self.finite_double(value):
+            raise self.error(node, f"number out of range: {self.quote(node)}")
+        return value
 
-    def call(self, node: ast.Call, depth: int) -> Signal:
-        if not isinstance(node.func, ast.Name):
-            raise self.refuse(node, "only the signal factories can be called, by name")
-        name = node.func.id
-        if name not in _FACTORIES:
+    def function(self, ident: str, node: Any) -> Callable[..., Signal]:
+        if ident not in _FACTORIES:
             raise self.error(
-                node, f"unknown signal '{name}' in {self.fragment(node)}; allowed: {_ALLOWED}"
+                node, f"unknown signal '{ident}' in {self.quote(node)}; allowed: {_ALLOWED}"
             )
-        if any(isinstance(arg, ast.Starred) for arg in node.args) or any(
-            keyword.arg is None for keyword in node.keywords
-        ):
-            raise self.refuse(node, "* and ** arguments are not allowed")
-        keywords = [keyword.arg for keyword in node.keywords]
-        repeated = sorted({key for key in keywords if keywords.count(key) > 1})
-        if repeated:
-            raise self.error(node, f"{name}(): {repeated[0]} given twice: {self.fragment(node)}")
-        factory = _FACTORIES[name]
+        return _FACTORIES[ident]
+
+    def call(self, name: str, factory: Callable[..., Signal], args: list, kwargs: dict,
+             node: Any, depth: int) -> Signal:  # fmt: skip
         try:
-            bound = inspect.signature(factory).bind(
-                *node.args, **{keyword.arg: keyword.value for keyword in node.keywords}
-            )
+            bound = inspect.signature(factory).bind(*args, **kwargs)
         except TypeError as exc:
-            raise self.error(node, f"{name}(): {exc}: {self.fragment(node)}") from None
+            raise self.error(node, f"{name}(): {exc}: {self.quote(node)}") from None
         for parameter, argument in bound.arguments.items():
             kind = _KINDS.get(name, {}).get(parameter, "number")
             bound.arguments[parameter] = self.argument(name, parameter, kind, argument, depth)
         return self.build(factory, bound.args, bound.kwargs, node)
 
-    def argument(self, name: str, parameter: str, kind: str, node: ast.AST, depth: int) -> Any:
+    def argument(self, name: str, parameter: str, kind: str, node: Any, depth: int) -> Any:
         where = f"{name}(): {parameter} must be"
         if kind == "list":
-            if not isinstance(node, ast.List | ast.Tuple):
-                raise self.error(node, f"{where} a list of numbers: {self.fragment(node)}")
-            return [self.argument(name, parameter, "number", item, depth) for item in node.elts]
+            items = self.items(node)
+            if items is None:
+                raise self.error(node, f"{where} a list of numbers: {self.quote(node)}")
+            return [self.argument(name, parameter, "number", item, depth) for item in items]
+        word = self.word(node)
         if kind == "word":
-            if not (isinstance(node, ast.Constant) and type(node.value) is str):
-                raise self.error(node, f"{where} a quoted word: {self.fragment(node)}")
-            return node.value
-        if isinstance(node, ast.Constant) and type(node.value) is str:
-            raise self.error(node, f"{where} a number, not a string: {self.fragment(node)}")
+            if word is None:
+                raise self.error(node, f"{where} a quoted word: {self.quote(node)}")
+            return word
+        if word is not None:
+            raise self.error(node, f"{where} a number, not a string: {self.quote(node)}")
         value = self.visit(node, depth + 1)
         if isinstance(value, Signal):
-            raise self.error(node, f"{where} a number, not a signal: {self.fragment(node)}")
+            raise self.error(node, f"{where} a number, not a signal: {self.quote(node)}")
         return value
 
-    def build(self, factory: Callable[..., Signal], args, kwargs, node: ast.AST) -> Signal:
+    def build(self, factory: Callable[..., Signal], args, kwargs, node: Any) -> Signal:
         try:
             return factory(*args, **kwargs)
         except ModelError as exc:
-            raise self.error(node, f"{exc} in {self.fragment(node)}") from None
+            raise self.error(node, f"{exc} in {self.quote(node)}") from None
