@@ -396,3 +396,67 @@ def test_slow_sympy_evaluation_is_cut_off(monkeypatch):
     monkeypatch.setattr(expressions, "MAX_SECONDS", -1.0)
     with pytest.raises(ParseError, match="takes more than"):
         parse_expression("x + y")
+
+
+# --- one whitelist parser: the expression and signal dialects share the walker ----------------
+
+INJECTIONS = [
+    "__import__('os').system('ls')",
+    "().__class__.__bases__[0].__subclasses__()",
+    "open('/etc/passwd').read()",
+    "eval('1')",
+    "exec('import os')",
+    "getattr(step, '__globals__')",
+    "globals()",
+    "(lambda: 1)()",
+    "[c for c in ().__class__.__mro__]",
+    "step.__dict__",
+    "f'{step}'",
+    "(x := 1)",
+    "breakpoint()",
+    "import os",
+    "step(1); __import__('os')",
+    "step(1) if __import__('os') else 0",
+]
+
+
+@pytest.mark.parametrize("text", INJECTIONS)
+def test_both_dialects_refuse_the_same_injections(text):
+    from bondsim.simulate.signals import parse_signal
+
+    for parse in (parse_expression, parse_signal):
+        with pytest.raises(ParseError) as info:
+            parse(text)
+        assert isinstance(info.value.column, int) and 1 <= info.value.column <= len(text)
+
+
+def test_limits_come_from_config(monkeypatch):
+    from bondsim import config
+    from bondsim.simulate.signals import parse_signal
+
+    monkeypatch.setattr(config, "MAX_EXPRESSION_DEPTH", 3)
+    assert parse_expression("-(-x)") == x
+    with pytest.raises(ParseError, match="nested more than 3 levels"):
+        parse_expression("-(-(-x))")
+    with pytest.raises(ParseError, match="signal text is nested more than 3 levels"):
+        parse_signal("-(-(-1))")
+    monkeypatch.setattr(config, "MAX_EXPRESSION_DIGITS", 3)
+    with pytest.raises(ParseError, match="more than 3 digits"):
+        parse_expression("1000*x")
+    monkeypatch.setattr(config, "MAX_EXPRESSION_EXPONENT", 2)
+    with pytest.raises(ParseError, match="exponent larger than 2"):
+        parse_expression("x^3")
+    monkeypatch.setattr(config, "MAX_EXPRESSION_LENGTH", 5)
+    with pytest.raises(ParseError, match="expression is longer than 5 characters"):
+        parse_expression("x + y*z")
+    monkeypatch.setattr(config, "MAX_SIGNAL_LENGTH", 6)
+    assert parse_signal("step()")(1.0) == 1.0
+    with pytest.raises(ParseError, match="signal text is longer than 6 characters"):
+        parse_signal("step(1)")
+
+
+def test_columns_count_characters_after_a_caret_and_non_ascii_text():
+    # '^' becomes '**' and 'é' is two bytes for ast: both shift the offsets ast reports.
+    with pytest.raises(ParseError) as info:
+        parse_expression("é^2 + x^2 + y % 2")
+    assert info.value.column == 13 and "'y % 2'" in str(info.value)

@@ -751,3 +751,24 @@ def test_any_signal_text_is_a_signal_or_a_bondsim_error_and_checks_its_span(text
     values = signal(np.linspace(0.0, 4.0, 9))
     assert np.all(np.isfinite(values)), text
     assert math.isfinite(signal(1.5))
+
+
+def test_signals_has_no_parser_of_its_own():
+    # One whitelist parser (bondsim.core.expressions.WhitelistParser): signals.py is a dialect
+    # of it and walks no syntax tree itself.
+    import ast
+    from pathlib import Path
+
+    import bondsim.simulate.signals as signals
+    from bondsim.core.expressions import WhitelistParser
+
+    tree = ast.parse(Path(signals.__file__).read_text(encoding="utf-8"))
+    imported = {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import)
+                for alias in node.names}  # fmt: skip
+    imported |= {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert "ast" not in imported
+    assert not any(isinstance(node, ast.Name) and node.id == "ast" for node in ast.walk(tree))
+    parsers = [value for value in vars(signals).values()
+               if isinstance(value, type) and issubclass(value, WhitelistParser)
+               and value is not WhitelistParser]  # fmt: skip
+    assert len(parsers) == 1
