@@ -18,7 +18,7 @@ import numbers
 import operator
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import reduce
+from functools import cache, reduce
 from typing import Any, overload
 
 import numpy as np
@@ -1220,6 +1220,11 @@ def parse_signal(text: str) -> Signal:
 
 _KINDS = {"table": {"times": "list", "values": "list", "extrapolate": "word"}}
 
+
+@cache
+def _signature(factory: Callable[..., Signal]) -> inspect.Signature:
+    return inspect.signature(factory)  # once per factory: it costs more than the parse itself
+
 Number = int | float
 
 
@@ -1303,7 +1308,7 @@ class _SignalParser(WhitelistParser):
     def call(self, name: str, factory: Callable[..., Signal], args: list, kwargs: dict,
              node: Any, depth: int) -> Signal:  # fmt: skip
         try:
-            bound = inspect.signature(factory).bind(*args, **kwargs)
+            bound = _signature(factory).bind(*args, **kwargs)
         except TypeError as exc:
             raise self.error(node, f"{name}(): {exc}: {self.quote(node)}") from None
         for parameter, argument in bound.arguments.items():
