@@ -267,6 +267,13 @@ class WhitelistParser:
         """The string if `node` is a quoted string, else None."""
         return node.value if type(node) is ast.Constant and type(node.value) is str else None
 
+    @staticmethod
+    def finite_double(value: int | float) -> bool:
+        """Whether a number is finite as a double (an int rounds to one below the overflow)."""
+        if type(value) is int:
+            return value.bit_length() <= 1024 and abs(value) < 2**1024 - 2**970
+        return math.isfinite(value)
+
     # --- the walker --------------------------------------------------------------------------
 
     def parse(self) -> Any:
@@ -385,13 +392,6 @@ class WhitelistParser:
                 raise self.error(node, f"{ident}(): {kw.arg} given twice: {self.quote(node)}")
             kwargs[kw.arg] = kw.value
         return self.call(ident, function, node.args, kwargs, node, depth)
-
-    @staticmethod
-    def finite_double(value: int | float) -> bool:
-        """Whether a number is finite as a double (an int rounds to one below the overflow)."""
-        if type(value) is int:
-            return value.bit_length() <= 1024 and abs(value) < 2**1024 - 2**970
-        return math.isfinite(value)
 
 
 # --- the expression dialect ----------------------------------------------------------------------
