@@ -32,7 +32,7 @@ import sympy
 from bondsim import config
 from bondsim.core.errors import ParseError
 
-__all__ = ["parse_expression", "as_expression", "WhitelistParser"]
+__all__ = ["parse_expression", "as_expression"]
 
 # Set to a number of seconds to override config.MAX_EXPRESSION_SECONDS (None: use config).
 MAX_SECONDS: float | None = None
@@ -603,6 +603,23 @@ class _ExpressionParser(WhitelistParser):
 
 def as_expression(value: object) -> sympy.Expr:
     """A value given by a user as a sympy expression: text is parsed safely, never sympified.
+
+    Parameters
+    ----------
+    value : str, number or sympy object
+        Text goes through `parse_expression`; numbers and sympy objects are converted by
+        ``sympy.sympify(strict=True)``, which refuses strings and arbitrary objects.
+
+    Returns
+    -------
+    sympy.Basic
+
+    Raises
+    ------
+    ParseError
+        For text outside the whitelist.
+    sympy.SympifyError
+        For an object sympy has no conversion for.
 
     Examples
     --------

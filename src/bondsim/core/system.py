@@ -612,6 +612,15 @@ class System:
     def equilibrium(self, u0: Any = None, guess: Any = None, params: Any = None) -> dict:
         """States where f(x, u0) = 0; see `bondsim.analysis.equilibrium`.
 
+        Parameters
+        ----------
+        u0 : mapping, optional
+            Input values by name or symbol; missing inputs are zero.
+        guess : mapping, optional
+            Starting point of the numeric search, by state name.
+        params : mapping, optional
+            Parameter values by name or symbol, put in before solving.
+
         Examples
         --------
         >>> x, F, k = sympy.symbols("x F k")
@@ -723,6 +732,7 @@ class LinearSystem:
 
     @property
     def is_symbolic(self) -> bool:
+        """Whether A, B, C, D are sympy matrices (else numpy arrays)."""
         return isinstance(self.A, sympy.MatrixBase)
 
     def __iter__(self):
@@ -795,6 +805,11 @@ class LinearSystem:
     def to_control(self, params: Mapping[Any, Any] | None = None):
         """A `control.StateSpace` with this system's names (needs the ``[control]`` extra).
 
+        Parameters
+        ----------
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
+
         Examples
         --------
         >>> LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]).to_control().poles()
@@ -814,6 +829,11 @@ class LinearSystem:
     def poles(self, params: Mapping[Any, Any] | None = None):
         """Eigenvalues of A; see `bondsim.analysis.poles`.
 
+        Parameters
+        ----------
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
+
         Examples
         --------
         >>> LinearSystem([[-2.0]], [[1.0]], [[1.0]], [[0.0]]).poles()
@@ -823,6 +843,11 @@ class LinearSystem:
 
     def zeros(self, params: Mapping[Any, Any] | None = None):
         """Invariant zeros; see `bondsim.analysis.zeros`.
+
+        Parameters
+        ----------
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
 
         Examples
         --------
@@ -834,6 +859,11 @@ class LinearSystem:
     def dcgain(self, params: Mapping[Any, Any] | None = None):
         """Steady-state gain G(0); see `bondsim.analysis.dcgain`.
 
+        Parameters
+        ----------
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
+
         Examples
         --------
         >>> LinearSystem([[-2.0]], [[1.0]], [[4.0]], [[0.0]]).dcgain()
@@ -843,6 +873,11 @@ class LinearSystem:
 
     def transfer_function(self, params: Mapping[Any, Any] | None = None) -> sympy.Matrix:
         """C (sI - A)^-1 B + D in the symbol s; see `bondsim.analysis.transfer_function`.
+
+        Parameters
+        ----------
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
 
         Examples
         --------
@@ -855,6 +890,13 @@ class LinearSystem:
     def minimal(self, params: Mapping[Any, Any] | None = None, tol: float | None = None):
         """A minimal realization; see `bondsim.analysis.minimal`.
 
+        Parameters
+        ----------
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
+        tol : float, optional
+            Rank tolerance; None: python-control's default for numeric models.
+
         Examples
         --------
         >>> LinearSystem(-np.eye(2), [[1.0], [0.0]], [[1.0, 1.0]], [[0.0]]).minimal().A
@@ -865,6 +907,13 @@ class LinearSystem:
     def controllable(self, params: Mapping[Any, Any] | None = None,
                      tol: float | None = None) -> bool:
         """Full-rank controllability matrix; see `bondsim.analysis.controllable`.
+
+        Parameters
+        ----------
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
+        tol : float, optional
+            Rank tolerance; None: python-control's default for numeric models.
 
         Examples
         --------
@@ -877,6 +926,13 @@ class LinearSystem:
                    tol: float | None = None) -> bool:
         """Full-rank observability matrix; see `bondsim.analysis.observable`.
 
+        Parameters
+        ----------
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
+        tol : float, optional
+            Rank tolerance; None: python-control's default for numeric models.
+
         Examples
         --------
         >>> LinearSystem(-np.eye(2), [[1.0], [0.0]], [[1.0, 1.0]], [[0.0]]).observable()
@@ -887,6 +943,19 @@ class LinearSystem:
     def step_response(self, t: Any, t0: float = 0.0, amplitude: float = 1.0,
                       input: Any = None, params: Mapping[Any, Any] | None = None):
         """Exact step response; see `bondsim.analysis.step_response`.
+
+        Parameters
+        ----------
+        t : float or array
+            A number T: [0, T] on the default grid; an array: exactly those times.
+        t0 : float
+            Time of the step.
+        amplitude : float
+            Height of the step.
+        input : str or int, optional
+            The input stepped (all, one at a time, when omitted).
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
 
         Examples
         --------
@@ -901,6 +970,17 @@ class LinearSystem:
                          params: Mapping[Any, Any] | None = None):
         """Exact impulse response; see `bondsim.analysis.impulse_response`.
 
+        Parameters
+        ----------
+        t : float or array
+            A number T: [0, T] on the default grid; an array: exactly those times.
+        t0 : float
+            Time of the impulse.
+        input : str or int, optional
+            The input given the impulse (all, one at a time, when omitted).
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
+
         Examples
         --------
         >>> t, y = LinearSystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]).impulse_response([0, 1])
@@ -912,6 +992,15 @@ class LinearSystem:
 
     def initial_response(self, t: Any, x0: Any, params: Mapping[Any, Any] | None = None):
         """Exact free response from x0; see `bondsim.analysis.initial_response`.
+
+        Parameters
+        ----------
+        t : float or array
+            A number T: [0, T] on the default grid; an array: exactly those times.
+        x0 : mapping or sequence
+            Initial states by name or position.
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
 
         Examples
         --------
@@ -926,6 +1015,17 @@ class LinearSystem:
                         params: Mapping[Any, Any] | None = None):
         """Exact response to a piecewise-linear input; see
         `bondsim.analysis.forced_response`.
+
+        Parameters
+        ----------
+        t : float or array
+            A number T: [0, T] on the default grid; an array: exactly those times.
+        u : float, array or mapping
+            Input values at the times `t` (linear in between).
+        x0 : mapping or sequence, optional
+            Initial states; zero when omitted.
+        params : mapping, optional
+            Parameter values by name or symbol, overriding the defaults.
 
         Examples
         --------
