@@ -3,7 +3,7 @@
 ``wall -[spring | damper]- m1 -[spring | damper]- m2 ... mN <- F``, built with
 `bondsim.components.library.translational` (every component's equations, flattened and
 connected, handed to the structural engine: each damper's relative position is a state the
-engine finds constrained and eliminates). Stages: build the `Model`, ``equation_set()``
+engine finds constrained and eliminates). Stages: build the `ComponentModel`, ``equation_set()``
 (flattening), the structural reduction to a `System`, and compilation (code generation with
 common-subexpression elimination and the sparse Jacobian, as simulation does). Baselines in the
 same run: the same chain as a bond graph through ``BondGraph.state_equations()`` (what
@@ -24,7 +24,7 @@ import numpy as np
 import sympy
 
 import bondsim as bs
-from bondsim.components import Model
+from bondsim.components import ComponentModel
 from bondsim.components.library.translational import Damper, Fixed, Force, Mass, Spring
 from bondsim.core.structure import reduce
 from bondsim.simulate.compiled import compile_system
@@ -32,9 +32,9 @@ from bondsim.simulate.compiled import compile_system
 M, C, D = 1.0, 100.0, 0.5  # every mass, spring and damper
 
 
-def component_chain(n: int) -> Model:
+def component_chain(n: int) -> ComponentModel:
     """The chain of `n` masses from the translational component library: 2n states."""
-    model = Model(f"chain{n}")
+    model = ComponentModel(f"chain{n}")
     previous = model.add(Fixed("wall")).flange
     for k in range(1, n + 1):
         mass, spring, damper = model.add(Mass(f"m{k}", m=M), Spring(f"k{k}", c=C),

@@ -12,15 +12,15 @@ import time
 
 import numpy as np
 
-from bondsim.components import Model
+from bondsim.components import ComponentModel
 from bondsim.components import planar as pl
 
 N, MASS, LENGTH, G = 20, 1.0, 0.5, 9.81
 INERTIA = MASS * LENGTH**2 / 12
 
 
-def chain(n: int = N) -> Model:
-    model = Model(f"chain{n}")
+def chain(n: int = N) -> ComponentModel:
+    model = ComponentModel(f"chain{n}")
     model.add(pl.World("world", g=G))
     previous = model.add(pl.Fixed("ground")).frame
     for i in range(1, n + 1):

@@ -11,7 +11,7 @@ a lighter hoist torque the load swings and sinks, and the energy audit balances.
 
 import numpy as np
 
-from bondsim.components import Model
+from bondsim.components import ComponentModel
 from bondsim.components.library import rotational as rot
 from bondsim.components.library import translational as tr
 from bondsim.components.planar import Body, Fixed, FixedTranslation, Prismatic, Revolute, World
@@ -20,8 +20,8 @@ PARAMS = {"m_c": 5.0, "m_l": 2.0, "J1": 0.04, "J2": 0.03, "r1": 0.1, "r2": 0.08,
           "g": 9.81}
 
 
-def crane() -> Model:
-    m = Model("crane")
+def crane() -> ComponentModel:
+    m = ComponentModel("crane")
     world, ground = m.add(World("world", g="g"), Fixed("ground"))
     rail, cart = m.add(Prismatic("rail", use_flange=True, rx="1", ry="0"),
                        Body("cart", m="m_c", I="0"))

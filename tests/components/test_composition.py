@@ -5,7 +5,7 @@ import pytest
 import sympy as sp
 
 import bondsim as bs
-from bondsim.components import TRANSLATIONAL, Component, Model
+from bondsim.components import TRANSLATIONAL, Component, ComponentModel
 from bondsim.components.library import electrical as el
 from bondsim.components.library import rotational as rot
 from bondsim.components.library import translational as tr
@@ -17,7 +17,7 @@ def test_a_motor_model_is_a_component_of_a_bigger_model():
     """The motor's exposed shaft drives a load inertia through a gear: J_total = J + J_L/n^2."""
     motor = dc_motor()
     motor.port("shaft", motor.rotor.flange_b)
-    plant = Model("plant")
+    plant = ComponentModel("plant")
     motor, gear, load = plant.add(motor, rot.IdealGear("gear", ratio=2.0),
                                   rot.Inertia("load", J=0.08))
     free = plant.add(rot.Torque("T_load", tau=0.0))
@@ -38,7 +38,7 @@ def test_a_motor_model_is_a_component_of_a_bigger_model():
 
 def test_three_ports_in_one_connection_set_share_across_and_balance_through():
     """Parallel R and C fed by a current source: one node of three pins."""
-    m = Model("node")
+    m = ComponentModel("node")
     src, r, c, g = m.add(el.CurrentSource("i_s"), el.Resistor("R1", R="R"),
                          el.Capacitor("C1", C="C"), el.Ground("gnd"))
     for pin in (r.p, c.p):
@@ -71,7 +71,7 @@ def test_a_component_written_as_text():
             self.equation("flange_b_f = f")
             self.equation("flange_a_f = -f")
 
-    m = Model("duffing")
+    m = ComponentModel("duffing")
     wall, spring, mass = m.add(tr.Fixed("wall"), CubicSpring("k"), tr.Mass("m1", m=1.0))
     force = m.add(tr.Force("F", F=0.0))
     m.connect(wall.flange, spring.flange_a)
@@ -95,7 +95,7 @@ def test_a_component_written_as_text():
     ],
 )
 def test_bad_compositions_name_the_port_or_component(build, match):
-    m = Model("bad")
+    m = ComponentModel("bad")
     a, b = m.add(tr.Mass("mass1"), el.Resistor("R1"))
     with pytest.raises(bs.ModelError, match=match):
         build(m, a, b)
@@ -107,7 +107,7 @@ def test_unknown_port_attribute_lists_the_ports():
 
 
 def test_a_port_of_a_component_outside_the_model_is_an_error():
-    m = Model("m")
+    m = ComponentModel("m")
     mass = m.add(tr.Mass("mass1"))
     m.connect(mass.flange_a, tr.Fixed("wall").flange)
     with pytest.raises(bs.ModelError, match="wall.flange belongs to no component"):
@@ -117,7 +117,7 @@ def test_a_port_of_a_component_outside_the_model_is_an_error():
 def test_an_unconnected_port_is_a_free_end():
     """As in Modelica, nothing flows through a port left open: the mass pushed at one flange
     and free at the other accelerates at F/m."""
-    m = Model("loose")
+    m = ComponentModel("loose")
     force, mass = m.add(tr.Force("F"), tr.Mass("mass1"))
     m.connect(force.flange, mass.flange_a)  # flange_b left open
     system = m.system()
@@ -129,7 +129,7 @@ def test_an_unconnected_port_is_a_free_end():
 def test_two_masses_pinned_to_the_wall_have_no_motion_left():
     """Force -> m1 -> m2 -> wall: constraints m1_s = m2_s and m2_s = s0; order 0, both
     masses at the wall's position."""
-    m = Model("pinned")
+    m = ComponentModel("pinned")
     force, m1, m2, wall = m.add(tr.Force("F"), tr.Mass("m1"), tr.Mass("m2"), tr.Fixed("wall"))
     m.connect(force.flange, m1.flange_a)
     m.connect(m1.flange_b, m2.flange_a)

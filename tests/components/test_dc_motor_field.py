@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from bondsim.components import Model
+from bondsim.components import ComponentModel
 from bondsim.components.library import electrical as el
 from bondsim.components.library import rotational as rot
 from bondsim.core.errors import ModelError
@@ -21,7 +21,7 @@ FIELD = {"R_f": 40.0, "L_f": 2.0, "k_f": 2.5}
 
 def drive(field):
     """The motor on a free shaft, fed by u_a (and u_f for a separate field)."""
-    m = Model("drive")
+    m = ComponentModel("drive")
     motor = m.add(el.DCMotor("motor", field=field))
     u_a, gnd, load = m.add(el.VoltageSource("u_a"), el.Ground("gnd"), rot.Torque("load", tau=0.0))
     m.connect(u_a.p, motor.p)

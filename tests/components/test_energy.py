@@ -10,7 +10,7 @@ motor in steady state turns the armature power u_a*i_a into R_a*i_a**2 + B_m*ome
 import numpy as np
 import pytest
 
-from bondsim.components import Model
+from bondsim.components import ComponentModel
 from bondsim.components.library import electrical as el
 from bondsim.components.library import hydraulic as hy
 from bondsim.components.library import rotational as rot
@@ -19,7 +19,7 @@ from bondsim.components.library import translational as tr
 
 
 def test_damped_mass_spring_stepped_by_a_force_dissipates_half_the_work():
-    m = Model("msd")
+    m = ComponentModel("msd")
     force, mass = m.add(tr.Force("F"), tr.Mass("mass1", m=2.0))
     spring, damper, wall = m.add(tr.Spring("spring1", c=50.0), tr.Damper("damper1", d=3.0),
                                  tr.Fixed("wall"))
@@ -39,7 +39,7 @@ def test_damped_mass_spring_stepped_by_a_force_dissipates_half_the_work():
 
 
 def test_free_vibration_of_a_torsion_pendulum_loses_its_energy_to_the_damper():
-    m = Model("torsion")
+    m = ComponentModel("torsion")
     disk, shaft, damper, housing = m.add(rot.Inertia("disk", J=0.5), rot.Spring("shaft", c=8.0),
                                          rot.Damper("oil", d=0.2), rot.Fixed("housing"))
     m.connect(disk.flange_a, shaft.flange_b)
@@ -56,7 +56,7 @@ def test_free_vibration_of_a_torsion_pendulum_loses_its_energy_to_the_damper():
 
 def test_dc_motor_turns_armature_power_into_copper_and_friction_losses():
     p = {"R_a": 1.2, "L_a": 0.05, "J": 0.02, "B_m": 0.01, "R_f": 40.0, "L_f": 2.0, "k_f": 2.5}
-    m = Model("drive")
+    m = ComponentModel("drive")
     motor = m.add(el.DCMotor("motor", field="separate", **p))
     u_a, u_f, gnd, load = m.add(el.VoltageSource("u_a", V=12.0), el.VoltageSource("u_f", V=20.0),
                                 el.Ground("gnd"), rot.Torque("load", tau=0.0))
@@ -85,7 +85,7 @@ def test_dc_motor_turns_armature_power_into_copper_and_friction_losses():
 
 
 def test_atwood_machine_trades_potential_for_kinetic_energy():
-    m = Model("atwood")
+    m = ComponentModel("atwood")
     pulley, m1, m2 = m.add(tr.Pulley("pulley", r=0.1, J=0.02), tr.Mass("m1", m=3.0),
                            tr.Mass("m2", m=1.0))
     g1, g2 = m.add(tr.Weight("G1", m=3.0), tr.Weight("G2", m=1.0))
@@ -106,7 +106,7 @@ def test_atwood_machine_trades_potential_for_kinetic_energy():
 
 
 def test_two_tanks_drain_the_pumped_energy_through_the_orifices():
-    m = Model("tanks")
+    m = ComponentModel("tanks")
     pump, t1, r1, t2, r2, out = m.add(hy.FlowSource("q_in", Q=0.01), hy.Tank("tank1", A=2.0),
                                       hy.LinearOrifice("R1", R=4e5), hy.Tank("tank2", A=1.0),
                                       hy.LinearOrifice("R2", R=2e5), hy.FixedPressure("ambient"))
@@ -125,7 +125,7 @@ def test_two_tanks_drain_the_pumped_energy_through_the_orifices():
 
 
 def test_heat_stored_in_a_body_is_the_heat_supplied_by_heater_and_room():
-    m = Model("heating")
+    m = ComponentModel("heating")
     body, wall, room, heater = m.add(th.HeatCapacitor("body", C=500.0),
                                      th.ThermalConductor("wall", G=10.0),
                                      th.FixedTemperature("room", T0=293.15),
@@ -148,7 +148,7 @@ def test_rack_and_pinion_behind_a_gear_passes_the_motor_work_on_losslessly():
     """Torque step on a pinion behind an n:1 reduction, driving a rack on a spring: at rest
     the spring holds k*x = n*tau/r, storing (n*tau/r)**2/(2k), after the work (n*tau/r)**2/k
     was supplied."""
-    m = Model("drive")
+    m = ComponentModel("drive")
     torque, motor, gear, pinion = m.add(rot.Torque("T"), rot.Inertia("motor", J=1e-3),
                                         rot.IdealGear("gear", ratio=5.0),
                                         rot.Inertia("pinion", J=0.01))
@@ -180,7 +180,7 @@ LOSSLESS = {"Fixed", "RackAndPinion", "RopeDrum", "IdealGear", "Ground", "EMF", 
 def test_every_component_that_stores_supplies_or_dissipates_declares_it(module):
     for name in module.__all__:
         cls = getattr(module, name)
-        if not isinstance(cls, type) or issubclass(cls, Model):
+        if not isinstance(cls, type) or issubclass(cls, ComponentModel):
             continue
         values = {"J": 0.1} if name == "Pulley" else {}  # a massless pulley stores nothing
         part = cls(name.lower(), **values)

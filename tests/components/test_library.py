@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from bondsim.components import EquationModel, Model
+from bondsim.components import ComponentModel, EquationModel
 from bondsim.components.library import electrical as el
 from bondsim.components.library import hydraulic as hy
 from bondsim.components.library import rotational as rot
@@ -19,7 +19,7 @@ def with_defaults(expr, system):
 
 def dc_motor(name="motor"):
     """Armature circuit, EMF with constant psi, rotor J with viscous friction B_m to the housing."""
-    m = Model(name)
+    m = ComponentModel(name)
     u, Ra, La, emf, gnd = m.add(el.VoltageSource("u_a"), el.Resistor("Ra", R="R_a"),
                                 el.Inductor("La", L="L_a"), el.EMF("emf", psi="psi"),
                                 el.Ground("gnd"))
@@ -57,7 +57,7 @@ def test_dc_motor_power_balance_and_steady_speed():
 
 
 def mass_spring_damper(flip_spring=False, flip_damper=False):
-    m = Model("msd")
+    m = ComponentModel("msd")
     force, mass = m.add(tr.Force("F"), tr.Mass("mass1", m="m"))
     spring, damper, wall = m.add(tr.Spring("spring1", c="k"), tr.Damper("damper1", d="b"),
                                  tr.Fixed("wall"))
@@ -95,7 +95,7 @@ def test_flipping_a_component_never_changes_the_result(flip_spring, flip_damper)
 
 def test_flipped_resistor_and_source_give_the_same_rc_circuit():
     def rc(flip):
-        m = Model("rc")
+        m = ComponentModel("rc")
         src, r, c, g = m.add(el.VoltageSource("u"), el.Resistor("R1", R="R"),
                              el.Capacitor("C1", C="C"), el.Ground("gnd"))
         m.connect(src.p, r.n if flip else r.p)
@@ -109,7 +109,7 @@ def test_flipped_resistor_and_source_give_the_same_rc_circuit():
 
 def test_two_rigidly_joined_masses_are_one_body():
     """Structural singularity: order 2 with mass m1 + m2 (the spring k to the wall)."""
-    m = Model("joined")
+    m = ComponentModel("joined")
     force, m1, m2 = m.add(tr.Force("F"), tr.Mass("m1", m="m1"), tr.Mass("m2", m="m2"))
     spring, wall = m.add(tr.Spring("k", c="k"), tr.Fixed("wall"))
     m.connect(force.flange, m1.flange_a)
@@ -125,7 +125,7 @@ def test_two_rigidly_joined_masses_are_one_body():
 
 def test_rack_and_pinion_matches_the_equation_model_form():
     """Apparent inertia J2 + m r^2, friction B1 + B3 r^2, stiffness k2 r^2 (by hand)."""
-    m = Model("rack")
+    m = ComponentModel("rack")
     torque, pinion, b1, housing = m.add(rot.Torque("T"), rot.Inertia("pinion", J="J2"),
                                         rot.Damper("B1", d="B1"), rot.Fixed("housing"))
     gear, rack, b3, k2, wall = m.add(tr.RackAndPinion("gear", r="r"), tr.Mass("rack", m="m"),
@@ -149,7 +149,7 @@ def test_rack_and_pinion_matches_the_equation_model_form():
 
 def test_ideal_gear_reflects_the_load_inertia():
     """J_motor + J_load/ratio^2 seen from the motor side."""
-    m = Model("geared")
+    m = ComponentModel("geared")
     torque, j1, gear, j2 = m.add(rot.Torque("T"), rot.Inertia("j1", J="J1"),
                                  rot.IdealGear("gear", ratio="n"), rot.Inertia("j2", J="J2"))
     free = m.add(rot.Torque("load", tau=0))
@@ -164,7 +164,7 @@ def test_ideal_gear_reflects_the_load_inertia():
 
 
 def test_rc_step_response_against_the_closed_form():
-    m = Model("rc")
+    m = ComponentModel("rc")
     src, r, c, g = m.add(el.VoltageSource("u", V=5.0), el.Resistor("R1", R=1e3),
                          el.Capacitor("C1", C=1e-3), el.Ground("gnd"))
     m.connect(src.p, r.p)
@@ -178,7 +178,7 @@ def test_rc_step_response_against_the_closed_form():
 
 def test_series_rlc_step_response_against_the_closed_form():
     R, L, C = 2.0, 1.0, 0.25  # omega_n = 2, zeta = 0.5
-    m = Model("rlc")
+    m = ComponentModel("rlc")
     src, r, ind, cap, g = m.add(el.VoltageSource("u"), el.Resistor("R1", R=R),
                                 el.Inductor("L1", L=L), el.Capacitor("C1", C=C),
                                 el.Ground("gnd"))
@@ -195,7 +195,7 @@ def test_series_rlc_step_response_against_the_closed_form():
 
 
 def test_current_source_into_a_capacitor_ramps():
-    m = Model("ramp")
+    m = ComponentModel("ramp")
     src, cap, g = m.add(el.CurrentSource("i0", I=2.0), el.Capacitor("C1", C=4.0),
                         el.Ground("gnd"))
     m.connect(src.n, cap.p)  # the source drives its current out of n into the capacitor
@@ -206,7 +206,7 @@ def test_current_source_into_a_capacitor_ramps():
 
 def test_two_tanks_with_linear_orifices_reach_the_levels_by_hand():
     """q_in = q1 = q2 at rest: h2 = R2 q_in/(rho g), h1 = (R1 + R2) q_in/(rho g)."""
-    m = Model("tanks")
+    m = ComponentModel("tanks")
     pump, t1, r1, t2, r2, out = m.add(hy.FlowSource("q_in"), hy.Tank("tank1", A=2.0),
                                       hy.LinearOrifice("R1", R=4e5), hy.Tank("tank2", A=1.0),
                                       hy.LinearOrifice("R2", R=2e5), hy.FixedPressure("ambient"))
@@ -225,7 +225,7 @@ def test_two_tanks_with_linear_orifices_reach_the_levels_by_hand():
 
 def test_nonlinear_orifice_empties_a_volume_at_the_torricelli_rate():
     """C dp/dt = -Cd sqrt(p): sqrt(p) falls linearly with slope Cd/(2C)."""
-    m = Model("drain")
+    m = ComponentModel("drain")
     vol, valve, out = m.add(hy.Volume("V1", C=2.0), hy.Orifice("valve", Cd=0.5),
                             hy.FixedPressure("ambient"))
     m.connect(valve.b, vol.port)  # flipped on purpose: the flow law is odd in dp
@@ -236,7 +236,7 @@ def test_nonlinear_orifice_empties_a_volume_at_the_torricelli_rate():
 
 
 def test_pipe_inertance_and_volume_oscillate_at_one_over_sqrt_ic():
-    m = Model("water_hammer")
+    m = ComponentModel("water_hammer")
     source, pipe, vol = m.add(hy.PressureSource("p_s"), hy.PipeInertance("pipe", I=4.0),
                               hy.Volume("V1", C=0.25))
     m.connect(source.port, pipe.a)
@@ -247,7 +247,7 @@ def test_pipe_inertance_and_volume_oscillate_at_one_over_sqrt_ic():
 
 def test_thermal_rc_cooling_curve():
     """T(t) = T_amb + (T0 - T_amb) exp(-G t/C); a heater adds Q/G at steady state."""
-    m = Model("cooling")
+    m = ComponentModel("cooling")
     body, wall, room, heater = m.add(th.HeatCapacitor("body", C=500.0),
                                      th.ThermalConductor("wall", G=10.0),
                                      th.FixedTemperature("room", T0=293.15),
@@ -265,7 +265,7 @@ def test_thermal_rc_cooling_curve():
 
 def atwood(J):
     """Two masses hanging over a pulley (radius r, inertia J); positions measured upwards."""
-    m = Model("atwood")
+    m = ComponentModel("atwood")
     pulley = m.add(tr.Pulley("pulley", r="r", J=J, l=2.0))
     m1, m2 = m.add(tr.Mass("m1", m="m1"), tr.Mass("m2", m="m2"))
     g1, g2 = m.add(tr.Weight("G1", m="m1", g="g"), tr.Weight("G2", m="m2", g="g"))
@@ -302,7 +302,7 @@ def test_atwood_machine_accelerates_as_derived_by_hand(J):
 
 def test_winch_drum_lifts_a_load_against_its_weight():
     """A drum (radius r) on a rotor J lifts m: J_eff = J + m r^2 and the torque m g r holds it."""
-    m = Model("winch")
+    m = ComponentModel("winch")
     motor, rotor, drum = m.add(rot.Torque("tau"), rot.Inertia("rotor", J="J"),
                                tr.RopeDrum("drum", r="r"))
     load, weight = m.add(tr.Mass("load", m="m"), tr.Weight("G", m="m", g="g"))

@@ -12,7 +12,7 @@ import sympy as sp
 
 import bondsim as bs
 from bondsim import config
-from bondsim.components import Model
+from bondsim.components import ComponentModel
 from bondsim.components import planar as pl
 
 MASS, LENGTH, G = 1.0, 0.5, 9.81
@@ -40,7 +40,7 @@ def newton_euler_chain(n, select=None):
 
 def library_chain(n):
     """The same chain from the planar library (relative joint angles)."""
-    model = Model(f"rods{n}")
+    model = ComponentModel(f"rods{n}")
     model.add(pl.World("world", g=G))
     previous = model.add(pl.Fixed("ground")).frame
     for i in range(1, n + 1):

@@ -12,7 +12,7 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 
 import bondsim as bs
-from bondsim.components import FRAME, ConnectorType, Model
+from bondsim.components import FRAME, ComponentModel, ConnectorType
 from bondsim.components.library import rotational as rot
 from bondsim.components.library import translational as tr
 from bondsim.components.planar import (
@@ -83,7 +83,7 @@ def test_a_frame_carries_three_pairs_and_single_pair_connectors_are_unchanged():
 
 
 def test_connecting_three_frames_equates_each_across_and_balances_each_through():
-    m = Model("tee")
+    m = ComponentModel("tee")
     a, b, c = m.add(Fixed("a"), Body("b"), Body("c"))
     m.connect(a.frame, b.frame_a)
     m.connect(b.frame_a, c.frame_a)
@@ -97,7 +97,7 @@ def test_connecting_three_frames_equates_each_across_and_balances_each_through()
 # --- a simple pendulum ------------------------------------------------------------------------
 
 def pendulum(use_flange=False, **values):
-    m = Model("pendulum")
+    m = ComponentModel("pendulum")
     w, g, hinge, rod, bob = m.add(gravity(), ground(), Revolute("hinge", use_flange=use_flange),
                                   FixedTranslation("rod", rx="0", ry="-l"), Body("bob", **values))
     chain(m, (g.frame, hinge.frame_a), (hinge.frame_b, rod.frame_a), (rod.frame_b, bob.frame_a))
@@ -120,7 +120,7 @@ def test_simple_pendulum_has_order_two_and_the_closed_form_acceleration():
 
 def test_small_swings_of_a_pendulum_with_numeric_defaults_have_the_textbook_period():
     """T = 2 pi sqrt((I + m l^2)/(m g l)), the rod and world given as plain numbers."""
-    m_ = Model("pendulum")
+    m_ = ComponentModel("pendulum")
     w, g, hinge, rod, bob = m_.add(World("world"), Fixed("ground"), Revolute("hinge"),
                                    FixedTranslation("rod", rx=0.0, ry=-0.5),
                                    Body("bob", m=2.0, I=0.05))
@@ -141,7 +141,7 @@ def test_a_pendulum_swings_over_the_top_without_a_singular_configuration():
     the horizontal again and again, where a solution that divided by a coefficient such as
     ry*cos(phi) would break down. The angle from the downward vertical, psi = phi +
     atan2(rx, -ry), obeys psi'' = -(g/L) sin(psi) with L = |(rx, ry)|."""
-    m_ = Model("pendulum")
+    m_ = ComponentModel("pendulum")
     w, g, hinge, rod, bob = m_.add(World("world"), Fixed("ground"), Revolute("hinge"),
                                    FixedTranslation("rod", rx=0.3, ry=-0.4),
                                    Body("bob", m=1.0, I=0.0))
@@ -172,7 +172,7 @@ def test_a_damped_pendulum_balances_its_energy():
 
 
 def test_a_free_body_on_a_spring_damper_balances_its_energy_and_spins_freely():
-    m = Model("bouncer")
+    m = ComponentModel("bouncer")
     w, g, sd, body = m.add(gravity(), ground(), SpringDamper("sd", c="c", d="d",
                                                              s_unstretched="s0"),
                            Body("body", m="m", I="I"))
@@ -191,7 +191,7 @@ def test_a_free_body_on_a_spring_damper_balances_its_energy_and_spins_freely():
 
 def test_a_body_hangs_on_a_spring_where_the_hand_calculation_says():
     """At rest straight below the anchor, stretched to s0 + m g / c: no force left."""
-    m = Model("hanging")
+    m = ComponentModel("hanging")
     w, g, k, body = m.add(World("world"), Fixed("ground"), Spring("k", c=40.0, s_unstretched=0.5),
                           Body("body", m=2.0, I=0.1))
     chain(m, (g.frame, k.frame_a), (k.frame_b, body.frame_a))
@@ -202,7 +202,7 @@ def test_a_body_hangs_on_a_spring_where_the_hand_calculation_says():
 
 
 def test_a_world_force_drives_a_free_body_with_one_input_per_component():
-    m = Model("pushed")
+    m = ComponentModel("pushed")
     w, body, push = m.add(World("world", g=0.0), Body("body", m=2.0, I=0.5),
                           WorldForce("push", tau=0.0))
     m.connect(push.frame_b, body.frame_a)
@@ -217,7 +217,7 @@ def test_a_world_force_drives_a_free_body_with_one_input_per_component():
 
 
 def test_a_torque_spins_a_free_body_and_supplies_its_power():
-    m = Model("spun")
+    m = ComponentModel("spun")
     w, body, motor = m.add(World("world", g=0.0), Body("body", m=2.0, I="I"), Torque("motor"))
     m.connect(motor.frame_b, body.frame_a)
     system = m.system()
@@ -229,7 +229,7 @@ def test_a_torque_spins_a_free_body_and_supplies_its_power():
 def test_a_slider_on_a_spring_through_the_prismatic_flange_oscillates_at_sqrt_c_over_m():
     """A block on a horizontal rail (numeric defaults), its flange on a translational spring:
     order 2 in the joint coordinates, eigenvalues +-j sqrt(c/m)."""
-    m = Model("slider")
+    m = ComponentModel("slider")
     w, g, rail, block = m.add(World("world"), Fixed("ground"), Prismatic("rail", use_flange=True),
                               Body("block", m=2.0, I=0.1))
     spring, wall = m.add(tr.Spring("k", c=50.0), tr.Fixed("wall"))
@@ -245,7 +245,7 @@ def test_a_slider_on_a_spring_through_the_prismatic_flange_oscillates_at_sqrt_c_
 
 def test_double_pendulum_has_order_four_and_equals_lagrange():
     """Two bodies with inertia on rods; the second joint's angle is relative to the first."""
-    m = Model("double")
+    m = ComponentModel("double")
     w, g, j1, rod1, b1 = m.add(gravity(), ground(), Revolute("j1"),
                                FixedTranslation("rod1", rx="0", ry="-l1"),
                                Body("b1", m="m1", I="I1"))
@@ -273,7 +273,7 @@ def test_double_pendulum_has_order_four_and_equals_lagrange():
 # --- the double inverted pendulum on a cart ---------------------------------------------------
 
 def double_inverted_pendulum():
-    m = Model("dip")
+    m = ComponentModel("dip")
     w, g, rail, cart, push = m.add(gravity(), ground(),
                                    Prismatic("rail", use_flange=True, rx="1", ry="0"),
                                    Body("cart", m="M", I="0"), tr.Force("F"))
@@ -324,7 +324,7 @@ def test_double_inverted_pendulum_on_a_cart_has_order_six_equal_to_lagrange_and_
 def test_double_inverted_pendulum_with_numeric_geometry_is_defined_upright():
     """The same cart and rods with numbers for the geometry (rx = 0 is a true zero at the
     engine's reference point): still defined at rest upright, with the same modes."""
-    m = Model("dip_numbers")
+    m = ComponentModel("dip_numbers")
     w, g, rail, cart, push = m.add(World("world"), Fixed("ground"),
                                    Prismatic("rail", use_flange=True, rx=1.0, ry=0.0),
                                    Body("cart", m=1.0, I=0.0), tr.Force("F"))
@@ -350,7 +350,7 @@ def test_double_inverted_pendulum_with_numeric_geometry_is_defined_upright():
 def slider_crank():
     """Crank (length 0.1, point mass 1 at its end) on a hinge, connecting rod (length 0.3,
     point mass 0.5 at its end) whose end slides along x: the loop closes at the slider."""
-    m = Model("slider_crank")
+    m = ComponentModel("slider_crank")
     w, ground, crank_j, crank, crank_b = m.add(
         World("world"), Fixed("ground"), Revolute("crank_j"),
         FixedTranslation("crank", rx=0.1, ry=0.0), Body("crank_b", m=1.0, I=0.0))
@@ -393,7 +393,7 @@ def test_a_four_bar_linkage_closes_two_nonlinear_constraints_and_conserves_energ
     """Crank 0.1 on the ground hinge, coupler 0.35, rocker 0.3 on a hinge 0.4 away: the
     closure fixes the coupler and rocker angles (kept algebraic); the crank turns over under
     gravity with its energy conserved and the loop closed, on LSODA (Newton) and on IDA."""
-    m = Model("four_bar")
+    m = ComponentModel("four_bar")
     w, ground, pivot = m.add(World("world"), Fixed("ground"), Fixed("pivot", x=0.4))
     j1, crank, b1 = m.add(Revolute("j1"), FixedTranslation("crank", rx=0.1, ry=0.0),
                           Body("b1", m=1.0, I=0.001))
@@ -433,7 +433,7 @@ def test_a_chain_of_six_rods_keeps_its_large_loop_for_newton_and_moves_as_lagran
     code); the motion equals the Lagrangian chain and the energy is conserved."""
     n, mass, length = 6, 1.0, 0.5
     inertia = mass * length**2 / 12
-    m = Model("rods")
+    m = ComponentModel("rods")
     m.add(World("world"))
     previous = m.add(Fixed("ground")).frame
     for i in range(1, n + 1):
@@ -472,7 +472,7 @@ def crane(hook="-l0"):
 
     The rope is ``l0 + hoist_s`` long: the hook hangs ``l0`` below the end of the paid-out
     length (``hook=0.0``: no hook, the rope is ``hoist_s`` long)."""
-    m = Model("crane")
+    m = ComponentModel("crane")
     w, g = m.add(gravity(), ground())
     rail, cart = m.add(Prismatic("rail", use_flange=True, rx="1", ry="0"),
                        Body("cart", m="m_c", I="0"))
@@ -568,7 +568,7 @@ def test_crane_energy_is_conserved_with_the_cart_drive_off_and_a_constant_hoist_
 # --- errors -----------------------------------------------------------------------------------
 
 def test_connecting_a_frame_to_a_translational_port_names_both_ports():
-    m = Model("bad")
+    m = ComponentModel("bad")
     body, mass = m.add(Body("body"), tr.Mass("mass"))
     with pytest.raises(ModelError, match=r"body\.frame_a \(frame: x, y, phi, fx, fy, tau\) "
                                          r"to mass\.flange_a \(translational: s, f\)"):
@@ -592,7 +592,7 @@ def test_bad_parameters_are_errors_naming_the_component(make, message):
 
 
 def test_a_body_without_a_world_leaves_gravity_a_parameter_to_give():
-    m = Model("lonely")
+    m = ComponentModel("lonely")
     g, hinge, bob = m.add(Fixed("ground"), Revolute("hinge"), Body("bob"))
     chain(m, (g.frame, hinge.frame_a), (hinge.frame_b, bob.frame_a))
     system = m.system()

@@ -16,7 +16,7 @@ import numpy as np
 import sympy as sp
 
 import bondsim as bs
-from bondsim.components import Model
+from bondsim.components import ComponentModel
 from bondsim.components.library import rotational as rot
 from bondsim.components.library import translational as tr
 
@@ -119,7 +119,7 @@ def test_equals_the_lagrangian_model_symbolically_and_in_simulation():
 
 def test_the_same_drive_from_library_components_moves_the_same():
     """Inertias, dampers, springs, the rack and pinion and the rack's weight, connected."""
-    m = Model("drive")
+    m = ComponentModel("drive")
     motor, j1, b2, k1_, j2, b1 = m.add(
         rot.Torque("T"), rot.Inertia("J1", J="J1"), rot.Damper("B2", d="B2"),
         rot.Spring("k1", c="k1"), rot.Inertia("J2", J="J2"), rot.Damper("B1", d="B1"))

@@ -8,24 +8,135 @@ and the other tried; fixed causality that conflicts is an error naming both caus
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from ..core.equations import EquationSet
 from ..core.errors import CausalityError, ModelError
 from ..core.structure import Structure
-from .elements import GY, TF, C, Element, I, One, R, Se, Sf, Storage, Zero
+from .elements import Element
 
 if TYPE_CHECKING:
     from .graph import Bond, BondGraph
 
-__all__ = ["CausalityReport", "assign_causality", "algebraic_loops"]
+__all__ = ["CausalityReport", "CausalPorts", "CausalEnd", "assign_causality",
+           "algebraic_loops"]
 
 
 class _Conflict(Exception):
     def __init__(self, message: str):
         super().__init__(message)
         self.message = message
+
+
+@dataclass(frozen=True)
+class CausalEnd:
+    """One bond of an element during causality assignment.
+
+    Parameters
+    ----------
+    port : int
+        The element's port the bond is on.
+    bond : Bond
+    effort_in : bool or None
+        Whether the element receives the effort on it; None while undecided.
+    cause : str or None
+        What decided it (an element label or a bond), for messages.
+
+    Examples
+    --------
+    >>> CausalEnd(1, None, None, None).effort_in is None
+    True
+    """
+
+    port: int
+    bond: Any
+    effort_in: bool | None
+    cause: str | None
+
+
+class CausalPorts(Sequence):
+    """The bonds of one element with the causality decided so far, for `Element.propagate`.
+
+    A sequence of `CausalEnd`, in the order the bonds were connected.
+
+    Parameters
+    ----------
+    assignment : _Assignment
+        The assignment under way.
+    element : Element
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> report = BondGraph.from_text("Se:E -> 0:n\\n0:n -> R:b").assign_causality()
+    >>> report.stroke(2)  # the 0-junction passes the source's effort on
+    'b'
+    """
+
+    def __init__(self, assignment: _Assignment, element: Element):
+        self._assignment = assignment
+        self.element = element
+        ports = assignment.port_of[element.name]
+        receiver, cause = assignment.receiver, assignment.cause
+        self._ends = [
+            CausalEnd(ports[b.number], b,
+                      None if b.number not in receiver else receiver[b.number] == element.name,
+                      cause.get(b.number))
+            for b in assignment.bonds_at[element.name]
+        ]
+
+    def __getitem__(self, index):
+        return self._ends[index]
+
+    def __len__(self) -> int:
+        return len(self._ends)
+
+    def set(self, end: CausalEnd, effort_in: bool, cause: str | None) -> None:
+        """Decide the causality of `end` (and propagate it); a contradiction is a conflict.
+
+        Parameters
+        ----------
+        end : CausalEnd
+        effort_in : bool
+            Whether the element receives the effort on that bond.
+        cause : str
+            What decides it, for messages.
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Se:E -> GY:g\\nGY:g -> C:k").assign_causality().stroke(2)
+        'g'
+        """
+        name = self.element.name
+        self._assignment.set(end.bond, name if effort_in else end.bond.other(name), cause or "",
+                             self.element)
+
+    def conflict(self, message: str) -> None:
+        """Report a causal conflict at the element (raises).
+
+        Parameters
+        ----------
+        message : str
+            Naming the element and the causes involved, and what would fix it.
+
+        Raises
+        ------
+        CausalityError
+            Once no other choice is left.
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> bg = BondGraph.from_text("Se:A -> 0:n\\nSe:B -> 0:n")
+        >>> bg.assign_causality()  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        bondsim.core.errors.CausalityError: causal conflict at 0:n: Se:A and Se:B both impose ...
+        """
+        raise _Conflict(message)
 
 
 class _Assignment:
@@ -37,6 +148,10 @@ class _Assignment:
         self.cause: dict[int, str] = {}
         self.trail: list[int] = []
         self.bonds_at = {name: graph.bonds_of(name) for name in graph.elements}
+        self.ports = {name: graph.port_bonds(name) for name, e in graph.elements.items()
+                      if e.ports != 0}
+        self.port_of = {name: {b.number: k for k, b in enumerate(bonds, start=1)}
+                        for name, bonds in self.ports.items()}
 
     def set(self, bond: Bond, receiver: str, cause: str, via: Element | None = None) -> None:
         current = self.receiver.get(bond.number)
@@ -45,10 +160,10 @@ class _Assignment:
                 first = self.cause[bond.number]
                 if via is None:
                     ends = [self.graph.elements[n] for n in (bond.head, bond.tail)]
-                    via = next((e for e in ends if isinstance(e, (Zero, One))), None)
+                    via = next((e for e in ends if e.common is not None), None)
                 where = f" at {via.label}" if via is not None else f" on {bond}"
-                if isinstance(via, (Zero, One)):
-                    what = f" both impose its {'effort' if isinstance(via, Zero) else 'flow'}"
+                if via is not None and via.common is not None:
+                    what = f" both impose its {via.common}"
                 else:
                     what = " impose contradicting causality"
                 raise _Conflict(
@@ -68,7 +183,8 @@ class _Assignment:
         try:
             self.set(bond, receiver, cause)
             while self._pending:
-                self._propagate(self.graph.elements[self._pending.pop()])
+                element = self.graph.elements[self._pending.pop()]
+                element.propagate(CausalPorts(self, element))
         except _Conflict:
             for number in self.trail[mark:]:
                 del self.receiver[number]
@@ -76,48 +192,9 @@ class _Assignment:
             del self.trail[mark:]
             raise
 
-    def _propagate(self, element: Element) -> None:
-        name = element.name
-        bonds = self.bonds_at[name]
-        if isinstance(element, (Zero, One)):
-            # 0: exactly one bond brings the effort in; 1: exactly one bond takes the effort
-            # out (it brings the common flow in).
-            def strong(b):
-                return (self.receiver[b.number] == name) == isinstance(element, Zero)
-
-            assigned = [b for b in bonds if b.number in self.receiver]
-            free = [b for b in bonds if b.number not in self.receiver]
-            strongs = [b for b in assigned if strong(b)]
-            what = "effort" if isinstance(element, Zero) else "flow"
-            if len(strongs) > 1:
-                causes = " and ".join(f"{self.cause[b.number]} ({b})" for b in strongs)
-                raise _Conflict(f"causal conflict at {element.label}: {causes} both impose "
-                                f"its {what}; remove one of them or put a storage or resistor "
-                                "element between them")
-            if strongs:
-                for b in free:
-                    self.set(b, b.other(name) if isinstance(element, Zero) else name,
-                             self.cause[strongs[0].number], element)
-            elif not free:
-                causes = ", ".join(sorted({self.cause[b.number] for b in bonds}))
-                raise _Conflict(f"causal conflict at {element.label}: no bond imposes its "
-                                f"{what} (all are decided by {causes})")
-            elif len(free) == 1:
-                b = free[0]
-                cause = ", ".join(sorted({self.cause[x.number] for x in assigned}))
-                self.set(b, name if isinstance(element, Zero) else b.other(name), cause, element)
-        elif isinstance(element, (TF, GY)):
-            assigned = [b for b in bonds if b.number in self.receiver]
-            if not assigned:
-                return
-            first = assigned[0]
-            first_in = self.receiver[first.number] == name
-            # TF passes effort through (one port in, one out); GY turns it (both or neither).
-            other_in = first_in if isinstance(element, GY) else not first_in
-            for b in bonds:
-                if b is not first:
-                    self.set(b, name if other_in else b.other(name), self.cause[first.number],
-                             element)
+    def receiver_for(self, element: Element, port: int, effort_in: bool) -> tuple[Bond, str]:
+        bond = self.ports[element.name][port - 1]
+        return bond, element.name if effort_in else bond.other(element.name)
 
 
 @dataclass(frozen=True)
@@ -192,35 +269,32 @@ class CausalityReport:
         return "\n".join(lines)
 
 
-def _fixed(element: Element, bond: Bond) -> str | None:
-    """The receiver a one-port's own law fixes (sources, fixed storage and R)."""
-    other = bond.other(element.name)
-    if isinstance(element, Se):
-        return other
-    if isinstance(element, Sf):
-        return element.name
-    return _receiver(element, bond, element.causality)
-
-
-def _receiver(element: Element, bond: Bond, word: str | None) -> str | None:
-    other = bond.other(element.name)
-    if word is None:
-        return None
-    if isinstance(element, C):
-        return other if word == "integral" else element.name
-    if isinstance(element, I):
-        return element.name if word == "integral" else other
-    return element.name if word == "effort_in" else other
-
-
-def _preferred_r(element: R) -> str:
-    if element.prefer:
-        return element.prefer
-    return "effort_in" if element.key == "flow" else "flow_in"
-
-
 def assign_causality(graph: BondGraph) -> CausalityReport:
-    """Run SCAP on a validated graph; see `BondGraph.assign_causality`."""
+    """Run SCAP on a validated graph; see `BondGraph.assign_causality`.
+
+    Every element's rules come from the element (`Element.fixed_causality`,
+    `Element.preferred_causality`, `Element.propagate`, `Element.integral_causality`).
+
+    Parameters
+    ----------
+    graph : BondGraph
+        A validated graph.
+
+    Returns
+    -------
+    CausalityReport
+
+    Raises
+    ------
+    CausalityError
+        For a conflict among fixed causalities, naming both causes.
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> assign_causality(BondGraph.from_text("Se:E -> I:m")).integral_causality
+    ['m']
+    """
     assignment = _Assignment(graph)
     arbitrary: list[str] = []
 
@@ -230,45 +304,42 @@ def assign_causality(graph: BondGraph) -> CausalityReport:
         except _Conflict:
             assignment.choose(bond, bond.other(first), cause)
 
-    one_ports = [e for e in graph.elements.values() if e.ports == 1]
+    elements = [e for e in graph.elements.values() if e.ports != 0]
     try:
         for bond in graph.bonds:
             if bond.causality:
                 assignment.choose(bond, getattr(bond, bond.causality), str(bond))
-        for element in one_ports:
-            bond = assignment.bonds_at[element.name][0]
-            receiver = _fixed(element, bond)
-            if receiver is not None:
+        for element in elements:
+            for port, effort_in in element.fixed_causality().items():
+                bond, receiver = assignment.receiver_for(element, port, effort_in)
                 assignment.choose(bond, receiver, element.label)
     except _Conflict as conflict:
         raise CausalityError(conflict.message) from None
 
-    for element in one_ports:
-        if isinstance(element, Storage):
-            bond = assignment.bonds_at[element.name][0]
-            if bond.number not in assignment.receiver:
-                preferred = _receiver(element, bond, element.prefer or "integral")
-                try_both(bond, preferred, element.label)
-    for element in one_ports:
-        if isinstance(element, R):
-            bond = assignment.bonds_at[element.name][0]
-            if bond.number not in assignment.receiver:
-                arbitrary.append(element.name)
-                try_both(bond, _receiver(element, bond, _preferred_r(element)), element.label)
+    ranks = sorted({e.preference_rank for e in elements if e.preference_rank is not None})
+    for rank in ranks:
+        for element in (e for e in elements if e.preference_rank == rank):
+            for port, effort_in in element.preferred_causality().items():
+                bond, receiver = assignment.receiver_for(element, port, effort_in)
+                if bond.number not in assignment.receiver:
+                    if element.preference_is_choice:
+                        arbitrary.append(element.name)
+                    try_both(bond, receiver, element.label)
     for bond in graph.bonds:
         if bond.number not in assignment.receiver:
             arbitrary.append(str(bond))
             first = getattr(bond, bond.prefer) if bond.prefer else bond.head
             try_both(bond, first, str(bond))
 
-    storage = [e for e in one_ports if isinstance(e, Storage)]
     integral, derivative = [], []
-    for element in storage:
-        bond = assignment.bonds_at[element.name][0]
-        wanted = _receiver(element, bond, "integral")
-        (integral if assignment.receiver[bond.number] == wanted else derivative).append(
-            element.name
-        )
+    for element in elements:
+        wanted = element.integral_causality()
+        if not wanted:
+            continue
+        ok = all(assignment.receiver[bond.number] == receiver
+                 for bond, receiver in (assignment.receiver_for(element, port, effort_in)
+                                        for port, effort_in in wanted.items()))
+        (integral if ok else derivative).append(element.name)
     return CausalityReport(
         graph=graph,
         strokes=dict(sorted(assignment.receiver.items())),
@@ -287,5 +358,5 @@ def algebraic_loops(graph: BondGraph, eqset: EquationSet,
     for block in structure.loops:
         names = dict.fromkeys(eqset.equations[i].origin.split(":", 1)[1]
                               for i in block.equations)
-        loops.append([n for n in names if not isinstance(graph.elements[n], (Zero, One))])
+        loops.append([n for n in names if graph.elements[n].common is None])
     return loops

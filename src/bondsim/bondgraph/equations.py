@@ -17,60 +17,51 @@ import sympy
 
 from ..core.equations import Equation, EquationSet
 from ..core.errors import ModelError, ParseError
-from ..core.expressions import parse_expression
+from ..core.expressions import as_expression, parse_expression
 from ..core.symbols import derivative_symbol, t
-from .elements import (
-    GY,
-    MGY,
-    MTF,
-    TF,
-    C,
-    De,
-    Df,
-    Dq,
-    Element,
-    I,
-    Junction,
-    MSe,
-    MSf,
-    One,
-    R,
-    Se,
-    Sensor,
-    Sf,
-    Storage,
-    TwoPort,
-    Zero,
-)
+from .elements import BondEnd, Element, Sensor
 
 if TYPE_CHECKING:
     from .causality import CausalityReport
     from .graph import BondGraph
 
-__all__ = ["build_equations", "EquationListing", "listing"]
+__all__ = ["build_equations", "EquationListing", "listing", "ElementEquations", "SensorReader"]
 
 _STATE_NAME = re.compile(r"[qp]_\w+")
+# the element kind a state reference reads, for messages
+_STATE_KIND = {"q": "C", "p": "I"}
 
 
-class _Namespace:
-    """Every name a model's expressions can use, and the symbols behind them."""
+class SensorReader:
+    """Every name a model's expressions can use, and the symbols behind them.
+
+    A sensor's `bondsim.bondgraph.elements.Sensor.measure` reads the model through it.
+
+    Parameters
+    ----------
+    graph : BondGraph
+        A validated graph.
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> reader = SensorReader(BondGraph.from_text("Se:E -> 1:a\\n1:a -> C:k"))
+    >>> reader.effort_of("k"), reader.state("q_k")
+    (e[2], q_k)
+    """
 
     def __init__(self, graph: BondGraph):
         self.graph = graph
         self.e = {b.number: sympy.Symbol(f"e[{b.number}]") for b in graph.bonds}
         self.f = {b.number: sympy.Symbol(f"f[{b.number}]") for b in graph.bonds}
-        self.bond = {name: graph.bonds_of(name) for name in graph.elements}
+        self.bond = {name: graph.port_bonds(name) for name in graph.elements
+                     if graph.elements[name].ports != 0}
         self.states: dict[str, sympy.Symbol] = {}
         for element in graph.elements.values():
-            if isinstance(element, C):
-                self.states[f"q_{element.name}"] = sympy.Symbol(f"q_{element.name}")
-            elif isinstance(element, I):
-                self.states[f"p_{element.name}"] = sympy.Symbol(f"p_{element.name}")
-        self.inputs = {
-            e.name: sympy.Symbol(e.name)
-            for e in graph.elements.values()
-            if isinstance(e, (Se, Sf)) and e.value is None
-        }
+            for name in element.states().values():
+                self.states[name] = sympy.Symbol(name)
+        self.inputs = {name: sympy.Symbol(name)
+                       for element in graph.elements.values() for name in element.inputs()}
         for name in graph.inputs:
             if name in graph.elements or name in self.inputs:
                 raise ModelError(f"input {name!r} is also the name of an element")
@@ -83,18 +74,39 @@ class _Namespace:
 
     # -- names ------------------------------------------------------------------------------
     def param(self, name: str) -> sympy.Symbol:
+        """The parameter `name`, registered with its declared default (or None).
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        sympy.Symbol
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> SensorReader(BondGraph.from_text("Se:E -> R:b")).param("b")
+        b
+        """
         symbol = sympy.Symbol(name)
         if symbol not in self.params:
             default = self.graph.params.get(name)
-            if isinstance(default, str):
-                default = parse_expression(default)
+            if default is not None:
+                default = as_expression(default) if isinstance(default, str) else default
             self.params[symbol] = default
-            for other in sympy.sympify(default).free_symbols if default is not None else ():
-                self.param(other.name)  # a default in other parameters brings them along
+            if isinstance(default, sympy.Basic):
+                for other in default.free_symbols:
+                    self.param(other.name)  # a default in other parameters brings them along
         return symbol
 
-    def resolver(self, local: Mapping[str, sympy.Expr]) -> Callable[[str], sympy.Expr]:
+    def resolver(self, local: Mapping[str, sympy.Expr],
+                 own: tuple[str, str] | None = None) -> Callable[[str], sympy.Expr]:
+        """A function resolving a name of an expression to its symbol (see `value`)."""
         def resolve(name: str) -> sympy.Expr:
+            if own is not None and name == own[0]:
+                raise KeyError(own[1])
             if name in local:
                 return local[name]
             if name == "t":
@@ -103,10 +115,9 @@ class _Namespace:
                 if name in table:
                     return table[name]
             element = self.graph.elements.get(name)
-            if isinstance(element, (Se, Sf)):
-                raise KeyError(f"{element.label} has a value; use e({name}) or f({name})")
-            if isinstance(element, Junction):
-                raise KeyError(f"{element.label} is a junction; use e({name}) or f({name})")
+            message = element.bare_name_error() if element is not None else None
+            if message is not None:
+                raise KeyError(message)
             if element is None and name not in self.graph.params and _STATE_NAME.fullmatch(name):
                 raise KeyError(
                     f"unknown name {name!r}: there is no C or I element named {name[2:]!r}; "
@@ -117,8 +128,9 @@ class _Namespace:
         return resolve
 
     def references(self) -> dict[str, Callable[[str], sympy.Expr]]:
-        return {"e": self.effort_of, "f": self.flow_of, "q": self.state_of("q", C),
-                "p": self.state_of("p", I)}
+        """``e(NAME)``, ``f(NAME)``, ``q(NAME)`` and ``p(NAME)`` for the expression parser."""
+        return {"e": self.effort_of, "f": self.flow_of, "q": self._state_of("q"),
+                "p": self._state_of("p")}
 
     def _element(self, name: str) -> Element:
         element = self.graph.elements.get(name)
@@ -127,48 +139,159 @@ class _Namespace:
         return element
 
     def effort_of(self, name: str) -> sympy.Expr:
+        """The effort of a one-port's bond or of a 0-junction.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        sympy.Symbol
+
+        Raises
+        ------
+        KeyError
+            When the element has no single effort.
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> SensorReader(BondGraph.from_text("Se:E -> R:b")).effort_of("b")
+        e[1]
+        """
         element = self._element(name)
-        if element.ports == 1 or isinstance(element, Zero):
-            return self.e[self.bond[name][0].number]
+        port = element.effort_port()
+        if port is not None:
+            return self.e[self.bond[name][port - 1].number]
         raise KeyError(f"{element.label} has no single effort; read it on a one-port or 0-junction")
 
     def flow_of(self, name: str) -> sympy.Expr:
+        """The flow of a one-port's bond or of a 1-junction.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        sympy.Symbol
+
+        Raises
+        ------
+        KeyError
+            When the element has no single flow.
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> SensorReader(BondGraph.from_text("Se:E -> R:b")).flow_of("b")
+        f[1]
+        """
         element = self._element(name)
-        if element.ports == 1 or isinstance(element, One):
-            return self.f[self.bond[name][0].number]
+        port = element.flow_port()
+        if port is not None:
+            return self.f[self.bond[name][port - 1].number]
         raise KeyError(f"{element.label} has no single flow; read it on a one-port or 1-junction")
 
-    def state_of(self, prefix: str, kind: type) -> Callable[[str], sympy.Expr]:
+    def _state_of(self, prefix: str) -> Callable[[str], sympy.Expr]:
         def read(name: str) -> sympy.Expr:
             element = self._element(name)
-            if not isinstance(element, kind):
-                raise KeyError(f"{prefix}({name}): {element.label} is not a {kind.kind} element")
-            return self.states[f"{prefix}_{name}"]
+            state = element.states().get(prefix)
+            if state is None:
+                kind = _STATE_KIND[prefix]
+                raise KeyError(f"{prefix}({name}): {element.label} is not a {kind} element")
+            return self.states[state]
 
         return read
+
+    def state(self, name: str) -> sympy.Symbol:
+        """The state called `name` (``q_k``).
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        sympy.Symbol
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> SensorReader(BondGraph.from_text("Sf:Q -> C:k")).state("q_k")
+        q_k
+        """
+        return self.states[name]
+
+    def integral(self, name: str, rate: sympy.Expr, sensor: Sensor) -> sympy.Symbol:
+        """A new state `name` of the sensor `sensor`, the integral of `rate`.
+
+        Parameters
+        ----------
+        name : str
+        rate : sympy.Expr
+        sensor : Sensor
+
+        Returns
+        -------
+        sympy.Symbol
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> bg = BondGraph.from_text("Sf:Q -> R:b\\nR:b -> Dq:x")
+        >>> bg.state_equations().states
+        [q_x]
+        """
+        state = sympy.Symbol(name)
+        self.sensor_states.append((state, rate, sensor))
+        return state
 
     def _measure(self, sensor: Sensor) -> sympy.Expr:
         target = self.graph.elements[sensor.at]
         try:
-            if isinstance(sensor, De):
-                return self.effort_of(target.name)
-            if isinstance(sensor, Df):
-                return self.flow_of(target.name)
-            prefix, kind, read = ("q", C, self.flow_of) if isinstance(sensor, Dq) else \
-                ("p", I, self.effort_of)
-            if isinstance(target, kind):
-                return self.states[f"{prefix}_{target.name}"]
-            state = sympy.Symbol(f"{prefix}_{sensor.name}")
-            self.sensor_states.append((state, read(target.name), sensor))
-            return state
+            return sensor.measure(self, target)
         except KeyError as error:
             raise ModelError(f"sensor {sensor.label} at {target.label}: {error.args[0]}") from None
 
     # -- values -----------------------------------------------------------------------------
     def value(self, element: Element, raw: Any, what: str,
-              local: Mapping[str, sympy.Expr] | None = None) -> sympy.Expr:
-        """An element parameter as a sympy expression, every name resolved."""
-        resolve = self.resolver(local or {})
+              local: Mapping[str, sympy.Expr] | None = None,
+              own: tuple[str, str] | None = None) -> sympy.Expr:
+        """An element parameter as a sympy expression, every name resolved.
+
+        Parameters
+        ----------
+        element : Element
+            The element the value belongs to, for messages.
+        raw : number, sympy expression or str
+        what : str
+            The key, for messages.
+        local : mapping, optional
+            Names local to the law (``e``, ``f``, ``q``).
+        own : (str, str), optional
+            A local name the law must not use, and the message saying why.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Raises
+        ------
+        ParseError
+            For text that does not parse or names something it cannot use.
+        ModelError
+            For a value of another type.
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph, R
+        >>> reader = SensorReader(BondGraph.from_text("Se:E -> R:b"))
+        >>> reader.value(R("x"), "2*E", "resistance")
+        2*E
+        """
+        resolve = self.resolver(local or {}, own)
         where = f"{element.label}: {what} = {raw}"
         try:
             if isinstance(raw, str):
@@ -176,7 +299,7 @@ class _Namespace:
             if isinstance(raw, sympy.Basic):
                 return raw.xreplace({s: resolve(s.name) for s in raw.free_symbols})
             if isinstance(raw, Number) and not isinstance(raw, bool):
-                return sympy.sympify(raw)
+                return as_expression(raw)
         except ParseError as error:
             column = None
             if element.column is not None and error.column is not None:
@@ -189,141 +312,320 @@ class _Namespace:
         raise ModelError(f"{where}: expected a number, a sympy expression or a string")
 
 
-def _sign(element: Element, bond: Any, standard_in: bool) -> int:
-    """+1 when the bond's direction is the element's standard power direction at that end."""
-    return 1 if (bond.head == element.name) == standard_in else -1
+class ElementEquations:
+    """What an element's `bondsim.bondgraph.elements.Element.equations` writes with.
+
+    Parameters
+    ----------
+    reader : SensorReader
+        The model's names.
+    element : Element
+    ends : tuple of BondEnd
+        The element's ports in port order.
+    builder : _Builder
+        Collects equations, states and energy terms.
+
+    Attributes
+    ----------
+    element : Element
+    ends : tuple of BondEnd
+        One `bondsim.bondgraph.elements.BondEnd` a port: bond, effort and flow symbols,
+        direction and causality.
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> bg = BondGraph.from_text("Se:E -> C:k")
+    >>> [str(e) for e in bg.equation_set().equations]
+    ['e[1] = E', 'e[1] = q_k/k', 'dq_k/dt = f[1]']
+    """
+
+    def __init__(self, reader: SensorReader, element: Element, ends: tuple[BondEnd, ...],
+                 builder: _Builder):
+        self.reader = reader
+        self.element = element
+        self.ends = ends
+        self._builder = builder
+
+    def value(self, raw: Any, what: str, local: Mapping[str, sympy.Expr] | None = None,
+              own: str | None = None) -> sympy.Expr:
+        """The element's value `raw` (given for the key `what`) as an expression.
+
+        Parameters
+        ----------
+        raw : number, sympy expression or str
+        what : str
+            The key, for messages.
+        local : mapping, optional
+            Names local to a law: ``{"e": ..., "f": ..., "q": ...}``.
+        own : str, optional
+            The local name the law gives (``"e"`` in an effort law), which it cannot use.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Se:E -> R:b  effort = 2*f").state_equations(
+        ...     outputs={"i": "f(b)"}).g
+        Matrix([[E/2]])
+        """
+        why = None
+        if own is not None:
+            others = " or ".join(sorted(set(local or {}) - {own}))
+            variable = {"e": "effort", "f": "flow"}.get(own, own)
+            why = (own, f"{own} is the {variable} this law gives, so the law cannot use it; "
+                        f"write it in {others}")
+        return self.reader.value(self.element, raw, what, local, why)
+
+    def param(self, name: str | None = None) -> sympy.Symbol:
+        """The parameter `name` (default: the one named after the element).
+
+        Parameters
+        ----------
+        name : str, optional
+
+        Returns
+        -------
+        sympy.Symbol
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Sf:Q -> R:b").state_equations().params
+        {b: None}
+        """
+        return self.reader.param(name or self.element.name)
+
+    def input(self) -> sympy.Symbol | None:
+        """The input named after the element, when it brings one (a source without value).
+
+        Returns
+        -------
+        sympy.Symbol or None
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Se:E -> R:b").state_equations().inputs
+        [E]
+        """
+        return self.reader.inputs.get(self.element.name) if self.element.inputs() else None
+
+    def state(self, local: str) -> sympy.Symbol:
+        """The symbol of the element's state with the local name `local` (``"q"``).
+
+        Parameters
+        ----------
+        local : str
+            A key of `Element.states`.
+
+        Returns
+        -------
+        sympy.Symbol
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Se:E -> I:m").state_equations().states
+        [p_m]
+        """
+        return self.reader.states[self.element.states()[local]]
+
+    def add_state(self, x: sympy.Symbol, integral: bool) -> None:
+        """Make `x` a state of the model (in derivative causality: one to eliminate first).
+
+        Parameters
+        ----------
+        x : sympy.Symbol
+        integral : bool
+            Whether the element is in integral causality.
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> bg = BondGraph.from_text("Se:E -> C:k\\nSe:E  effort = 2")
+        >>> bg.state_equations().dependent
+        {q_k: 2*k}
+        """
+        b = self._builder
+        b.states.append(x)
+        b.origins[x] = self.element.label
+        if not integral:
+            b.prefer_dependent.append(x)
+
+    def add(self, lhs: sympy.Expr, rhs: sympy.Expr, solve_for: sympy.Symbol | None) -> None:
+        """Add the equation ``lhs = rhs``, to be solved for `solve_for`.
+
+        Parameters
+        ----------
+        lhs, rhs : sympy.Expr
+        solve_for : sympy.Symbol or None
+            The unknown the causality computes from it; None for a constraint (derivative
+            causality).
+
+        Raises
+        ------
+        ModelError
+            When the equation divides by zero (its value is undefined for every value).
+
+        Examples
+        --------
+        Two sensors on one junction read the same flow, so this law divides by zero:
+
+        >>> from bondsim import BondGraph
+        >>> v1, v2 = sympy.symbols("v1 v2")
+        >>> bg = BondGraph.from_text("Sf:Q -> 1:v\\n1:v -> Df:v1\\n1:v -> Df:v2\\n1:v -> R:b")
+        >>> bg.elements["b"].set("effort", 1 / (v1 - v2))
+        >>> bg.state_equations()  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        bondsim.core.errors.ModelError: R:b: the equation ... divides by zero; ...
+        """
+        if isinstance(rhs, sympy.Basic) and rhs.has(sympy.zoo, sympy.nan):
+            raise ModelError(f"{self.element.label}: the equation {sympy.sstr(lhs)} = "
+                             f"{sympy.sstr(rhs)} divides by zero; check the element's values")
+        self._builder.equations.append(Equation(lhs, rhs, self.element.label, solve_for))
+
+    def energy(self, kind: str, expr: sympy.Expr) -> None:
+        """Declare the element's energy term for audits.
+
+        Parameters
+        ----------
+        kind : {"stored", "supplied", "dissipated"}
+            Stored energy, or the power supplied to the model or dissipated.
+        expr : sympy.Expr
+            In any of the model's variables.
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Se:E -> R:b").equation_set().energy["dissipated"]
+        {'b': e[1]*f[1]}
+        """
+        self._builder.energy[kind][self.element.name] = expr
+
+    def require_constant(self, value: sympy.Expr, what: str, modulated: str) -> None:
+        """Refuse a value that varies (a state, input or signal in it).
+
+        Parameters
+        ----------
+        value : sympy.Expr
+        what : str
+            The key, for messages.
+        modulated : str
+            The kind to use instead (``"MTF"``).
+
+        Raises
+        ------
+        ModelError
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> bg = BondGraph.from_text("Se:E -> TF:g  modulus = E\\nTF:g -> R:b")
+        >>> bg.state_equations()  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        bondsim.core.errors.ModelError: TF:g: modulus = E depends on states, inputs or ...
+        """
+        if value.free_symbols & self._builder.dynamic:
+            element = self.element
+            raise ModelError(
+                f"{element.label}: {what} = {element.value} depends on states, inputs or "
+                f"signals; use {modulated}:{element.name} for a modulated element"
+            )
+
+    def divisor(self, value: sympy.Expr, what: str, where: str, fix: str = "") -> None:
+        """Refuse a value the equations divide by when it is zero for all values.
+
+        Parameters
+        ----------
+        value : sympy.Expr
+        what : str
+            The key, for messages.
+        where : str
+            Which equation divides by it.
+        fix : str, optional
+            What else would fix it.
+
+        Raises
+        ------
+        ModelError
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> bg = BondGraph.from_text("Se:E -> I:m  inertance = a - a")
+        >>> bg.state_equations()  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        bondsim.core.errors.ModelError: I:m: inertance = a - a is zero, and the law ...
+        """
+        if value.is_zero:
+            raw = self.element.value
+            given = f" = {raw}" if raw is not None else ""
+            raise ModelError(f"{self.element.label}: {what}{given} is zero, and {where} "
+                             f"divides by it; give a nonzero {what} {fix}".rstrip())
+
+
+class _Builder:
+    """The equation set under construction."""
+
+    def __init__(self, dynamic: set):
+        self.equations: list[Equation] = []
+        self.states: list[sympy.Symbol] = []
+        self.prefer_dependent: list[sympy.Symbol] = []
+        self.origins: dict[sympy.Symbol, str] = {}
+        self.energy: dict[str, dict[str, sympy.Expr]] = {
+            "stored": {}, "supplied": {}, "dissipated": {}}
+        self.dynamic = dynamic
 
 
 def build_equations(graph: BondGraph, report: CausalityReport) -> EquationSet:
     """The equations of a graph whose causality is assigned, for `bondsim.core.structure`.
 
-    The outputs are those of the graph's sensors and declared outputs.
+    Each element writes its own (`bondsim.bondgraph.elements.Element.equations`). The
+    outputs are those of the graph's sensors and declared outputs.
+
+    Parameters
+    ----------
+    graph : BondGraph
+        A validated graph.
+    report : CausalityReport
+        Its causality.
+
+    Returns
+    -------
+    EquationSet
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> bg = BondGraph.from_text("Se:E -> R:b")
+    >>> build_equations(bg, bg.assign_causality()).states
+    []
     """
-    ns = _Namespace(graph)
+    ns = SensorReader(graph)
     receiver = report.strokes
-    equations: list[Equation] = []
-    states: list[sympy.Symbol] = []
-    prefer_dependent: list[sympy.Symbol] = []
-    origins: dict[sympy.Symbol, str] = {}
     dynamic = set(ns.states.values()) | set(ns.inputs.values()) | set(
         ns.e.values()) | set(ns.f.values()) | {s for s, _, _ in ns.sensor_states}
-
-    energy: dict[str, dict[str, sympy.Expr]] = {"stored": {}, "supplied": {}, "dissipated": {}}
-
-    def add(lhs, rhs, element, solve_for):
-        equations.append(Equation(lhs, rhs, element.label, solve_for))
-
-    def check_constant(element: Element, value: sympy.Expr, what: str, modulated: type):
-        if value.free_symbols & dynamic:
-            raise ModelError(
-                f"{element.label}: {what} = {element.value} depends on states, inputs or "
-                f"signals; use {modulated.kind}:{element.name} for a modulated element"
-            )
+    builder = _Builder(dynamic)
 
     for element in graph.elements.values():
-        if isinstance(element, Sensor):
+        if element.ports == 0:
             continue
-        bonds = ns.bond[element.name]
-        if element.ports == 1:
-            bond = bonds[0]
-            e, f = ns.e[bond.number], ns.f[bond.number]
-            s = _sign(element, bond, element.orientation == "in")
-            effort_in = receiver[bond.number] == element.name
-            power_in = e * f if bond.head == element.name else -e * f
-            if isinstance(element, R):
-                energy["dissipated"][element.name] = power_in
-            if isinstance(element, (Se, Sf)):
-                energy["supplied"][element.name] = -power_in
-                is_se = isinstance(element, Se)
-                value = ns.inputs.get(element.name)
-                if value is None:
-                    value = ns.value(element, element.value, element.keys[0])
-                    if not isinstance(element, (MSe, MSf)):
-                        check_constant(element, value, element.keys[0], MSe if is_se else MSf)
-                if is_se:
-                    add(e, value, element, e)
-                else:
-                    add(f, s * value, element, f)
-            elif isinstance(element, R):
-                local = {"e": e, "f": s * f}
-                if element.key == "flow":
-                    add(f, s * ns.value(element, element.value, "flow", local), element,
-                        f if effort_in else e)
-                elif element.key == "effort":
-                    add(e, ns.value(element, element.value, "effort", local), element,
-                        f if effort_in else e)
-                else:
-                    r = ns.value(element, element.value or ns.param(element.name), "resistance")
-                    if effort_in:
-                        add(f, s * e / r, element, f)
-                    else:
-                        add(e, r * s * f, element, e)
-            elif isinstance(element, Storage):
-                is_c = isinstance(element, C)
-                x = ns.states[("q_" if is_c else "p_") + element.name]
-                dx = derivative_symbol(x)
-                states.append(x)
-                origins[x] = element.label
-                integral = effort_in != is_c
-                if not integral:
-                    prefer_dependent.append(x)
-                local = {"e": e, "f": s * f, "q" if is_c else "p": x}
-                raw = element.value if element.value is not None else ns.param(element.name)
-                if is_c:
-                    if element.key == "effort":
-                        law = ns.value(element, raw, "effort", local)
-                    elif element.key == "stiffness":
-                        law = ns.value(element, raw, "stiffness") * x
-                    else:
-                        law = x / ns.value(element, raw, "compliance")
-                    add(e, law, element, e if integral else None)
-                    add(dx, s * f, element, dx if integral else f)
-                    energy["stored"][element.name] = _stored(law.xreplace({e: 0, f: 0}), x)
-                else:
-                    if element.key == "flow":
-                        law = ns.value(element, raw, "flow", local)
-                    else:
-                        law = x / ns.value(element, raw, element.key or "inertance")
-                    add(f, s * law, element, f if integral else None)
-                    add(dx, e, element, dx if integral else e)
-                    energy["stored"][element.name] = _stored(law, x)
-        elif isinstance(element, TwoPort):
-            b1, b2 = graph.two_port_bonds(element.name)
-            e1, f1, e2, f2 = ns.e[b1.number], ns.f[b1.number], ns.e[b2.number], ns.f[b2.number]
-            s1, s2 = _sign(element, b1, True), _sign(element, b2, False)
-            m = ns.value(element, element.value if element.value is not None
-                         else ns.param(element.name), "modulus")
-            if not isinstance(element, (MTF, MGY)):
-                check_constant(element, m, "modulus", MTF if isinstance(element, TF) else MGY)
-            port1_effort_in = receiver[b1.number] == element.name
-            if isinstance(element, TF):  # e1 = m*e2, F2 = m*F1
-                if port1_effort_in:
-                    add(e2, e1 / m, element, e2)
-                    add(f1, s1 * s2 * f2 / m, element, f1)
-                else:
-                    add(e1, m * e2, element, e1)
-                    add(f2, s1 * s2 * m * f1, element, f2)
-            elif isinstance(element, GY):  # e1 = r*F2, e2 = r*F1
-                if port1_effort_in:
-                    add(f2, s2 * e1 / m, element, f2)
-                    add(f1, s1 * e2 / m, element, f1)
-                else:
-                    add(e1, m * s2 * f2, element, e1)
-                    add(e2, m * s1 * f1, element, e2)
-        elif isinstance(element, Junction):
-            zero = isinstance(element, Zero)
-            common, summed = (ns.e, ns.f) if zero else (ns.f, ns.e)
-            strong = next(b for b in bonds
-                          if (receiver[b.number] == element.name) == zero)
-            sigma = {b.number: 1 if b.head == element.name else -1 for b in bonds}
-            for b in bonds:
-                if b is not strong:
-                    add(common[b.number], common[strong.number], element, common[b.number])
-            rest = sum((sigma[b.number] * summed[b.number] for b in bonds if b is not strong),
-                       sympy.Integer(0))
-            add(summed[strong.number], -sigma[strong.number] * rest, element,
-                summed[strong.number])
+        ends = tuple(
+            BondEnd(port, bond, ns.e[bond.number], ns.f[bond.number],
+                    points_in=bond.head == element.name,
+                    effort_in=receiver[bond.number] == element.name)
+            for port, bond in enumerate(ns.bond[element.name], start=1)
+        )
+        element.equations(ElementEquations(ns, element, ends, builder))
 
+    states, origins, equations = builder.states, builder.origins, builder.equations
     for state, rate, sensor in ns.sensor_states:
         states.append(state)
         origins[state] = sensor.label
@@ -346,25 +648,12 @@ def build_equations(graph: BondGraph, report: CausalityReport) -> EquationSet:
     return EquationSet(
         states=states, algebraic=algebraic, equations=equations,
         inputs=list(ns.inputs.values()), params=ns.params, outputs=output_exprs,
-        prefer_dependent=prefer_dependent, origins=origins, names=names, energy=energy,
+        prefer_dependent=builder.prefer_dependent, origins=origins, names=names,
+        energy=builder.energy,
     )
 
 
-def _stored(law: sympy.Expr, x: sympy.Symbol) -> sympy.Expr:
-    """Energy stored as the integral of the constitutive law over the state, from 0 to x.
-
-    Linear laws integrate by formula; others through sympy, and NaN marks one sympy cannot
-    integrate (the energy audit then reports it unavailable).
-    """
-    coeff, rest = law.as_independent(x, as_Add=False)
-    if rest == x:
-        return coeff * x**2 / 2
-    s = sympy.Dummy("s")
-    stored = sympy.integrate(law.xreplace({x: s}), (s, 0, x))
-    return sympy.nan if stored.has(sympy.Integral) else stored
-
-
-def _add_outputs(ns: _Namespace, exprs: dict, outputs: Mapping[str, Any]) -> None:
+def _add_outputs(ns: SensorReader, exprs: dict, outputs: Mapping[str, Any]) -> None:
     for name, expr in outputs.items():
         if not isinstance(name, str) or not name.isidentifier():
             raise ModelError(f"output name {name!r} is not a valid identifier")
@@ -376,7 +665,7 @@ def _add_outputs(ns: _Namespace, exprs: dict, outputs: Mapping[str, Any]) -> Non
 
 def with_outputs(graph: BondGraph, eqset: EquationSet, outputs: Mapping[str, Any]) -> EquationSet:
     """`eqset` with more outputs, name -> expression (``"e(k)"``, ``"f(m)"``, ...)."""
-    ns = _Namespace(graph)
+    ns = SensorReader(graph)
     exprs = dict(eqset.outputs)
     _add_outputs(ns, exprs, outputs)
     return replace(eqset, outputs=exprs, params=eqset.params | ns.params)

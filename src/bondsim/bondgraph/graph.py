@@ -9,7 +9,7 @@ from os import PathLike
 from typing import TYPE_CHECKING, Any
 
 from ..core.errors import ModelError
-from .elements import Element, Junction, Sensor, TwoPort
+from .elements import Element, Sensor
 
 if TYPE_CHECKING:
     from ..core.equations import EquationSet
@@ -190,8 +190,11 @@ class BondGraph:
             raise ModelError(
                 f"{element.label} is a sensor: it adds no bond; attach it with at= instead"
             )
-        if port is not None and (not isinstance(element, TwoPort) or port not in (1, 2)):
-            raise ModelError(f"{element.label} has no port {port!r}; only two-ports take 1 or 2")
+        numbers = element.port_numbers()
+        if port is not None and (isinstance(port, bool) or port not in numbers):
+            allowed = (f"its ports are {', '.join(map(str, numbers))}" if numbers
+                       else "only two-ports take 1 or 2")
+            raise ModelError(f"{element.label} has no port {port!r}; {allowed}")
         return name, port
 
     def _changed(self) -> None:
@@ -202,6 +205,24 @@ class BondGraph:
     @classmethod
     def from_text(cls, text: str, name: str | None = None) -> BondGraph:
         """Read the bond-list syntax (see the module `bondsim.bondgraph.text`).
+
+        Parameters
+        ----------
+        text : str
+            One statement a line.
+        name : str, optional
+            The graph's name.
+
+        Returns
+        -------
+        BondGraph
+
+        Raises
+        ------
+        TypeError
+            When `text` is not a str.
+        ParseError
+            With the line (and column where known) of the statement at fault.
 
         Examples
         --------
@@ -216,18 +237,62 @@ class BondGraph:
         """
         from .text import parse_bond_graph
 
+        if not isinstance(text, str):
+            raise TypeError(f"BondGraph.from_text takes the bond-list text as a str, got "
+                            f"{type(text).__name__}; read a file with BondGraph.from_file")
+        if name is not None and not isinstance(name, str):
+            raise TypeError(f"BondGraph.from_text: name must be a str, got {name!r}")
         return parse_bond_graph(text, cls(name=name))
 
     @classmethod
     def from_file(cls, path: str | PathLike) -> BondGraph:
-        """Read a bond-list text file; errors name the file and line."""
+        """Read a bond-list text file; errors name the file and line.
+
+        Parameters
+        ----------
+        path : str or path-like
+
+        Returns
+        -------
+        BondGraph
+            Named after the file's stem.
+
+        Raises
+        ------
+        ModelError
+            For a path that is not a regular file or is larger than
+            ``bondsim.config.MAX_FILE_BYTES``.
+        ParseError
+            For text that is not UTF-8 or a statement at fault.
+
+        Examples
+        --------
+        >>> import pathlib, tempfile
+        >>> path = pathlib.Path(tempfile.mkdtemp()) / "rc.bg"
+        >>> _ = path.write_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> C:C1\\n")
+        >>> BondGraph.from_file(path)
+        <BondGraph rc with 4 elements, 3 bonds>
+        """
         from pathlib import Path
 
+        from .. import config
+        from ..core.errors import ParseError
         from .text import parse_bond_graph
 
         path = Path(path)
+        if not path.is_file():
+            raise ModelError(f"{path}: not a readable file")
+        size = path.stat().st_size
+        if size > config.MAX_FILE_BYTES:
+            raise ModelError(f"{path}: {size} bytes, more than bondsim.config.MAX_FILE_BYTES "
+                             f"({config.MAX_FILE_BYTES}); a bond graph is not that large")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as error:
+            raise ParseError(f"{path} is not UTF-8 text ({error.reason} at byte "
+                             f"{error.start})", source=str(path)) from None
         graph = cls(name=path.stem)
-        return parse_bond_graph(path.read_text(), graph, source=str(path))
+        return parse_bond_graph(text, graph, source=str(path))
 
     # -- structure --------------------------------------------------------------------------
     def bonds_of(self, name: str) -> list[Bond]:
@@ -248,8 +313,43 @@ class BondGraph:
             index.setdefault(bond.head, []).append(bond)
         return index
 
+    def port_bonds(self, name: str) -> tuple[Bond, ...]:
+        """The bonds at element `name` in port order (`Element.arrange_ports`).
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        tuple of Bond
+
+        Raises
+        ------
+        ModelError
+            When the bonds cannot be put on the element's ports.
+
+        Examples
+        --------
+        >>> bg = BondGraph.from_text("TF:g.2 -> 1:a\\n1:a -> R:R1\\nSe:E -> TF:g")
+        >>> [b.number for b in bg.port_bonds("g")]
+        [3, 1]
+        """
+        ports = self._cache_get("ports", dict)
+        if name not in ports:
+            ports[name] = self.elements[name].arrange_ports(self.bonds_of(name))
+        return ports[name]
+
     def two_port_bonds(self, name: str) -> tuple[Bond, Bond]:
         """The bonds at ports 1 and 2 of two-port `name`.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        (Bond, Bond)
 
         Examples
         --------
@@ -257,27 +357,8 @@ class BondGraph:
         >>> [b.number for b in bg.two_port_bonds("g")]
         [1, 2]
         """
-        return self._cache_get("ports", self._assign_ports)[name]
-
-    def _assign_ports(self) -> dict[str, tuple[Bond, Bond]]:
-        ports = {}
-        for element in self.elements.values():
-            if not isinstance(element, TwoPort):
-                continue
-            bonds = self.bonds_of(element.name)
-            chosen: dict[int, Bond] = {}
-            for bond in bonds:
-                port = bond.port(element.name)
-                if port is None:
-                    port = 1 if bond.head == element.name else 2
-                if port in chosen:
-                    raise ModelError(
-                        f"{element.label}: {chosen[port]} and {bond} are both on port {port}; "
-                        "give the ports explicitly (e.g. TF:name.1)"
-                    )
-                chosen[port] = bond
-            ports[element.name] = (chosen[1], chosen[2])
-        return ports
+        first, second = self.port_bonds(name)
+        return first, second
 
     def _cache_get(self, key: str, make):
         if key not in self._cache:
@@ -307,17 +388,22 @@ class BondGraph:
         """
         for element in self.elements.values():
             count = len(self.bonds_of(element.name))
-            if element.ports == 1 and count != 1:
+            n = element.ports
+            if n == 1 and count != 1:
                 raise ModelError(
                     f"{element.label} has {count} bonds; a one-port takes exactly one"
                 )
-            if element.ports == 2 and count != 2:
+            if n == 2 and count != 2:
                 raise ModelError(f"{element.label} has {count} bonds; a two-port takes two")
-            if isinstance(element, Junction) and count == 0:
+            if n is not None and n > 2 and count != n:
+                raise ModelError(f"{element.label} has {count} bonds; it takes {n}, one a port")
+            if n is None and count == 0:
                 raise ModelError(f"junction {element.label} has no bonds")
-            if isinstance(element, Sensor):
+            if n == 0:
                 self._check_sensor(element)
-        self._assign_ports()
+        for name in self.elements:
+            if self.elements[name].ports != 0:
+                self.port_bonds(name)
         import networkx as nx  # lazily: keeps `import bondsim` light
 
         pieces = list(nx.connected_components(self._undirected()))
@@ -331,7 +417,7 @@ class BondGraph:
         target = self.elements.get(sensor.at) if sensor.at else None
         if target is None:
             raise ModelError(f"sensor {sensor.label} is attached to missing element {sensor.at!r}")
-        if isinstance(target, (Sensor, TwoPort)):
+        if not target.readable:
             raise ModelError(
                 f"sensor {sensor.label} cannot read {target.label}; attach it to a junction "
                 "or a one-port element"
@@ -420,6 +506,9 @@ class BondGraph:
         from ..core.structure import reduce
         from .equations import with_outputs
 
+        if outputs is not None and not isinstance(outputs, Mapping):
+            raise TypeError(f"state_equations(outputs=...) takes a mapping of output name -> "
+                            f"expression, e.g. {{'i': 'f(R1)'}}, got {type(outputs).__name__}")
         key = ("system", tuple(sorted((outputs or {}).items(), key=lambda kv: kv[0])))
         try:
             hash(key)

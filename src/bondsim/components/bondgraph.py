@@ -104,12 +104,12 @@ class BondGraphComponent(Component):
     An RL circuit drawn as a bond graph, driven from a component voltage source:
 
     >>> from bondsim import BondGraph
-    >>> from bondsim.components import ELECTRICAL, Model
+    >>> from bondsim.components import ELECTRICAL, ComponentModel
     >>> from bondsim.components.library.electrical import Ground, VoltageSource
     >>> bg = BondGraph.from_text("Se:u -> 1:i\\n1:i -> R:R1\\n1:i -> I:L1")
     >>> coil = BondGraphComponent("coil", bg, ports={"u": (ELECTRICAL, "p", "n")}, R1=2.0,
     ...                           L1=0.5)
-    >>> model = Model("rl")
+    >>> model = ComponentModel("rl")
     >>> src, gnd = model.add(VoltageSource("V", V=1.0), Ground("gnd"))
     >>> model.add(coil)
     BondGraphComponent('coil')

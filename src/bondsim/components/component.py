@@ -1,4 +1,5 @@
-"""Components with ports, and `Model`: components connected and flattened into one equation set.
+"""Components with ports, and `ComponentModel`: components connected and flattened into one
+equation set.
 
 A component writes its own equations in local names (``s``, ``v``, ``flange_a_f``); flattening
 prefixes them with the component's path (``mass1_v``, ``motor_Ra_i``), adds the connection
@@ -15,14 +16,14 @@ import sympy
 
 from ..core.equations import Equation, EquationSet
 from ..core.errors import ModelError, ParseError
-from ..core.expressions import parse_expression
+from ..core.expressions import as_expression, parse_expression
 from ..core.structure import reduce
 from ..core.symbols import derivative_symbol, t
 from ..core.system import System
 from .connectors import ConnectorType, Port, check_compatible
 from .equation_model import Sorting, sort_equations
 
-__all__ = ["Component", "Model", "connect"]
+__all__ = ["Component", "ComponentModel", "connect"]
 
 
 _SELECT = {"default": None, "avoid": "prefer_dependent", "prefer": "prefer_states",
@@ -131,7 +132,7 @@ class Component:
                              "or 'dissipated'")
         if isinstance(expr, str):
             expr = self._parse(expr, any_der=True)
-        self.energy_terms.setdefault(kind, []).append(sympy.sympify(expr))
+        self.energy_terms.setdefault(kind, []).append(as_expression(expr))
 
     def variable(self, name: str) -> sympy.Symbol:
         """Declare an algebraic unknown."""
@@ -162,7 +163,7 @@ class Component:
         value = self.values[self._parameter(name)]
         if isinstance(value, (int, float, sympy.Number)) and not isinstance(value, bool):
             self._constants.add(name)
-            return sympy.sympify(value)
+            return as_expression(value)
         return sympy.Symbol(name)
 
     @staticmethod
@@ -177,7 +178,7 @@ class Component:
             if len(sides) != 2:
                 raise ParseError(f"{self.name}: expected one 'lhs = rhs', got {lhs!r}")
             lhs, rhs = (self._parse(side) for side in sides)
-        self.equations.append(Equation(sympy.sympify(lhs), sympy.sympify(rhs), self.name))
+        self.equations.append(Equation(as_expression(lhs), as_expression(rhs), self.name))
 
     def _parse(self, text: str, any_der: bool = False) -> sympy.Expr:
         names = {s.name: s for s in [*self.states, *self.variables]}
@@ -229,10 +230,8 @@ class Component:
             elif value is None or isinstance(value, (int, float, sympy.Number)):
                 names[local] = out.symbol(f"{path}_{key}", f"{path}: parameter {key}")
                 out.eqset.params[names[local]] = value
-            elif isinstance(value, str):
-                names[local] = parse_expression(value)
             else:
-                names[local] = sympy.sympify(value)
+                names[local] = as_expression(value)
         for kind, exprs in self.energy_terms.items():
             terms = out.eqset.energy.setdefault(kind, {})
             terms[path] = sympy.Add(*exprs).xreplace(names)
@@ -263,18 +262,18 @@ class _Flat:
 
 
 def connect(a: Port, b: Port) -> tuple[Port, Port]:
-    """Check that two ports can be connected and return them (see `Model.connect`)."""
+    """Check that two ports can be connected and return them (see `ComponentModel.connect`)."""
     check_compatible(a, b)
     return a, b
 
 
-class Model:
+class ComponentModel:
     """Components and their connections; usable itself as a component of a bigger model.
 
     Parameters
     ----------
     name : str
-    components : iterable of Component or Model, optional
+    components : iterable of Component or ComponentModel, optional
     outputs : mapping, optional
         Output name -> expression (text or sympy) in the flattened names, e.g.
         ``{"P": "emf_v*emf_i"}``.
@@ -284,7 +283,7 @@ class Model:
     A capacitor discharging through a resistor:
 
     >>> from bondsim.components.library.electrical import Capacitor, Ground, Resistor
-    >>> rc = Model("rc")
+    >>> rc = ComponentModel("rc")
     >>> c, r, g = rc.add(Capacitor("C1", C=1e-3), Resistor("R1", R=1e3), Ground("gnd"))
     >>> rc.connect(c.p, r.p); rc.connect(c.n, r.n); rc.connect(r.n, g.p)
     >>> system = rc.system()
@@ -294,21 +293,21 @@ class Model:
     {C1_C: 0.001, R1_R: 1000.0}
     """
 
-    def __init__(self, name: str, components: Iterable[Component | Model] = (),
+    def __init__(self, name: str, components: Iterable[Component | ComponentModel] = (),
                  outputs: Mapping[str, Any] | None = None):
-        self.name = _check_name(name, "Model")
-        self.components: dict[str, Component | Model] = {}
+        self.name = _check_name(name, "ComponentModel")
+        self.components: dict[str, Component | ComponentModel] = {}
         self.connections: list[tuple[Port, Port]] = []
         self.ports: dict[str, Port] = {}
         self.outputs: dict[str, Any] = dict(outputs or {})
         self.add(*components)
 
-    def add(self, *components: Component | Model) -> Any:
+    def add(self, *components: Component | ComponentModel) -> Any:
         """Add components (in the order their states will take); returns them (one or a
         tuple)."""
         for c in components:
-            if not isinstance(c, (Component, Model)):
-                raise ModelError(f"model {self.name!r}: {c!r} is not a Component or Model")
+            if not isinstance(c, (Component, ComponentModel)):
+                raise ModelError(f"model {self.name!r}: {c!r} is not a Component or ComponentModel")
             if c.name in self.components:
                 raise ModelError(f"model {self.name!r} already has a component named {c.name!r}")
             self.components[c.name] = c
@@ -356,7 +355,7 @@ class Model:
                              f"{', '.join(inner['components']) or 'none'}")
 
     def __repr__(self) -> str:
-        return f"Model({self.name!r}, {len(self.components)} components)"
+        return f"ComponentModel({self.name!r}, {len(self.components)} components)"
 
     def _flatten(self, path: str, out: _Flat) -> None:
         for c in self.components.values():
@@ -415,7 +414,7 @@ class Model:
                                      *out.eqset.params, t]}
         for name, expr in self.outputs.items():
             value = (parse_expression(expr, known) if isinstance(expr, str)
-                     else sympy.sympify(expr))
+                     else as_expression(expr))
             out.eqset.outputs[sympy.Symbol(name)] = value
         return out.eqset
 
@@ -432,7 +431,7 @@ class Model:
         eliminates the second mass's position and velocity.
 
         >>> from bondsim.components.library.translational import Fixed, Force, Mass, Spring
-        >>> model = Model("two")
+        >>> model = ComponentModel("two")
         >>> F, m1, m2, k, wall = model.add(Force("F"), Mass("m1"), Mass("m2"), Spring("k"),
         ...                                Fixed("wall"))
         >>> model.connect(F.flange, m1.flange_a); model.connect(m1.flange_b, m2.flange_a)
@@ -444,3 +443,13 @@ class Model:
         ('m2_flange_a_s = m1_flange_b_s', 'dm2_s/dt = m2_v')
         """
         return sort_equations(self.equation_set(), self.name)
+
+
+def __getattr__(name: str) -> Any:
+    if name == "Model":
+        import warnings
+
+        warnings.warn("bondsim.components.component.Model is deprecated; use ComponentModel",
+                      DeprecationWarning, stacklevel=2)
+        return ComponentModel
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,7 +1,7 @@
 """Analog electrical components: pins carry potential ``v`` and current ``i`` (into the pin).
 
-Two-pin components have the voltage ``v = p.v - n.v`` and the current ``i`` from ``p`` to
-``n`` through them. Every component declares its energy terms for
+Two-pin components extend `bondsim.components.OnePort`: the voltage ``v = p.v - n.v`` and
+the current ``i`` from ``p`` to ``n`` through them. Every component declares its energy terms for
 ``SimResult.energy_balance`` (transducers are lossless and declare none).
 """
 
@@ -10,26 +10,16 @@ from __future__ import annotations
 from typing import Any
 
 from ...core.errors import ModelError
-from ..component import Component, Model
+from ..component import Component, ComponentModel
 from ..connectors import ELECTRICAL, ROTATIONAL
+from ..interfaces import OnePort
 from .rotational import Damper, Fixed, Inertia
 
 __all__ = ["Resistor", "Inductor", "Capacitor", "VoltageSource", "CurrentSource", "Ground", "EMF",
            "ExcitedEMF", "DCMotor"]
 
 
-class _TwoPin(Component):
-    def pins(self, v_is_state: bool = False, i_is_state: bool = False):
-        p, n = self.add_port("p", ELECTRICAL), self.add_port("n", ELECTRICAL)
-        v = self.state("v") if v_is_state else self.variable("v")
-        i = self.state("i") if i_is_state else self.variable("i")
-        self.equation(v, p.v - n.v)
-        self.equation(p.i, i)
-        self.equation(n.i, -i)
-        return v, i
-
-
-class Resistor(_TwoPin):
+class Resistor(OnePort):
     """``v = R*i``.
 
     Examples
@@ -41,12 +31,12 @@ class Resistor(_TwoPin):
     parameters = {"R": 1.0}
 
     def build(self) -> None:
-        v, i = self.pins()
-        self.equation(v, self.param("R") * i)
+        super().build()
+        self.equation(self.v, self.param("R") * self.i)
         self.energy("dissipated", "R*i**2")
 
 
-class Inductor(_TwoPin):
+class Inductor(OnePort):
     """``L*der(i) = v``; state ``<name>_i``.
 
     Examples
@@ -56,14 +46,15 @@ class Inductor(_TwoPin):
     """
 
     parameters = {"L": 1.0}
+    state_variables = ("i",)
 
     def build(self) -> None:
-        v, i = self.pins(i_is_state=True)
-        self.equation(self.param("L") * self.der(i), v)
+        super().build()
+        self.equation(self.param("L") * self.der(self.i), self.v)
         self.energy("stored", "L*i**2/2")
 
 
-class Capacitor(_TwoPin):
+class Capacitor(OnePort):
     """``C*der(v) = i``; state ``<name>_v``.
 
     Examples
@@ -73,14 +64,15 @@ class Capacitor(_TwoPin):
     """
 
     parameters = {"C": 1.0}
+    state_variables = ("v",)
 
     def build(self) -> None:
-        v, i = self.pins(v_is_state=True)
-        self.equation(self.param("C") * self.der(v), i)
+        super().build()
+        self.equation(self.param("C") * self.der(self.v), self.i)
         self.energy("stored", "C*v**2/2")
 
 
-class VoltageSource(_TwoPin):
+class VoltageSource(OnePort):
     """``p.v - n.v = V``; an input named after the source unless `V` is given (a number, or
     an expression of ``t``).
 
@@ -94,12 +86,12 @@ class VoltageSource(_TwoPin):
     signals = ("V",)
 
     def build(self) -> None:
-        v, _ = self.pins()
-        self.equation(v, self.param("V"))
+        super().build()
+        self.equation(self.v, self.param("V"))
         self.energy("supplied", "-v*i")
 
 
-class CurrentSource(_TwoPin):
+class CurrentSource(OnePort):
     """A current ``I`` from ``p`` to ``n`` through the source; an input unless given.
 
     Examples
@@ -112,8 +104,8 @@ class CurrentSource(_TwoPin):
     signals = ("I",)
 
     def build(self) -> None:
-        _, i = self.pins()
-        self.equation(i, self.param("I"))
+        super().build()
+        self.equation(self.i, self.param("I"))
         self.energy("supplied", "-v*i")
 
 
@@ -130,7 +122,7 @@ class Ground(Component):
         self.equation(self.add_port("p", ELECTRICAL).v, 0)
 
 
-class EMF(_TwoPin):
+class EMF(OnePort):
     """An ideal electromechanical transducer (DC-motor gyrator) of constant ``psi``:
     ``v = psi*w``, ``flange.tau = -psi*i``, ``w = der(flange.phi)``.
 
@@ -143,7 +135,8 @@ class EMF(_TwoPin):
     parameters = {"psi": 1.0}
 
     def build(self) -> None:
-        v, i = self.pins()
+        super().build()
+        v, i = self.v, self.i
         flange = self.add_port("flange", ROTATIONAL)
         phi, w = self.state("phi", select="avoid"), self.variable("w")
         psi = self.param("psi")
@@ -191,7 +184,7 @@ class ExcitedEMF(Component):
         self.equation(flange.tau, -psi * i)
 
 
-class DCMotor(Model):
+class DCMotor(ComponentModel):
     """A DC motor: the armature circuit (``Ra``, ``La``), the EMF, and the rotor (inertia
     ``J``, viscous bearing friction ``B_m`` to the housing), with a separately excited field
     circuit (``Rf``, ``Lf``, flux ``psi = k_f*i_f``) or a constant field ``psi``.
@@ -223,7 +216,7 @@ class DCMotor(Model):
     ``psi*u_a/(R_a*B_m + psi**2)``.
 
     >>> from bondsim.components.library.rotational import Torque
-    >>> drive = Model("drive")
+    >>> drive = ComponentModel("drive")
     >>> motor, u_a, gnd, load = drive.add(DCMotor("motor"), VoltageSource("u_a"),
     ...                                   Ground("gnd"), Torque("load", tau=0.0))
     >>> drive.connect(u_a.p, motor.p); drive.connect(u_a.n, motor.n)

@@ -11,20 +11,10 @@ import sympy
 
 from ..component import Component
 from ..connectors import HYDRAULIC
+from ..interfaces import PartialTwoPort
 
 __all__ = ["Volume", "Tank", "Orifice", "LinearOrifice", "PipeInertance", "FixedPressure",
            "PressureSource", "FlowSource"]
-
-
-class _TwoPort(Component):
-    def ends(self, q_is_state: bool = False):
-        a, b = self.add_port("a", HYDRAULIC), self.add_port("b", HYDRAULIC)
-        dp = self.variable("dp")
-        q = self.state("q") if q_is_state else self.variable("q")
-        self.equation(dp, a.p - b.p)
-        self.equation(a.q, q)
-        self.equation(b.q, -q)
-        return dp, q
 
 
 class Volume(Component):
@@ -66,7 +56,7 @@ class Tank(Component):
         self.energy("stored", "rho*g*A*h**2/2")
 
 
-class Orifice(_TwoPort):
+class Orifice(PartialTwoPort):
     """A turbulent orifice ``q = Cd*sign(dp)*sqrt(|dp|)`` (`Cd` lumps area and density).
 
     Examples
@@ -78,12 +68,13 @@ class Orifice(_TwoPort):
     parameters = {"Cd": 1.0}
 
     def build(self) -> None:
-        dp, q = self.ends()
-        self.equation(q, self.param("Cd") * sympy.sign(dp) * sympy.sqrt(sympy.Abs(dp)))
+        super().build()
+        dp = self.dp
+        self.equation(self.q, self.param("Cd") * sympy.sign(dp) * sympy.sqrt(sympy.Abs(dp)))
         self.energy("dissipated", "dp*q")
 
 
-class LinearOrifice(_TwoPort):
+class LinearOrifice(PartialTwoPort):
     """A laminar restriction ``dp = R*q``.
 
     Examples
@@ -95,12 +86,12 @@ class LinearOrifice(_TwoPort):
     parameters = {"R": 1.0}
 
     def build(self) -> None:
-        dp, q = self.ends()
-        self.equation(dp, self.param("R") * q)
+        super().build()
+        self.equation(self.dp, self.param("R") * self.q)
         self.energy("dissipated", "R*q**2")
 
 
-class PipeInertance(_TwoPort):
+class PipeInertance(PartialTwoPort):
     """The fluid inertance of a pipe ``I*der(q) = dp`` (``I = rho*l/A``); state ``<name>_q``.
 
     Examples
@@ -110,10 +101,11 @@ class PipeInertance(_TwoPort):
     """
 
     parameters = {"I": 1.0}
+    state_variables = ("q",)
 
     def build(self) -> None:
-        dp, q = self.ends(q_is_state=True)
-        self.equation(self.param("I") * self.der(q), dp)
+        super().build()
+        self.equation(self.param("I") * self.der(self.q), self.dp)
         self.energy("stored", "I*q**2/2")
 
 

@@ -8,23 +8,9 @@ from __future__ import annotations
 
 from ..component import Component
 from ..connectors import ROTATIONAL
+from ..interfaces import PartialRotationalCompliant
 
 __all__ = ["Inertia", "Spring", "Damper", "Fixed", "Torque", "IdealGear"]
-
-
-class _Compliant(Component):
-    """Two flanges, a relative angle ``phi_rel = phi_b - phi_a`` and a torque through."""
-
-    def compliant(self, phi_rel_is_state: bool = False):
-        a = self.add_port("flange_a", ROTATIONAL)
-        b = self.add_port("flange_b", ROTATIONAL)
-        rel = (self.state("phi_rel", select="avoid") if phi_rel_is_state
-               else self.variable("phi_rel"))
-        tau = self.variable("tau")
-        self.equation(rel, b.phi - a.phi)
-        self.equation(b.tau, tau)
-        self.equation(a.tau, -tau)
-        return rel, tau
 
 
 class Inertia(Component):
@@ -49,7 +35,7 @@ class Inertia(Component):
         self.energy("stored", "J*w**2/2")
 
 
-class Spring(_Compliant):
+class Spring(PartialRotationalCompliant):
     """A torsion spring ``tau = c*(phi_rel - phi_rel0)``.
 
     Examples
@@ -61,12 +47,12 @@ class Spring(_Compliant):
     parameters = {"c": 1.0, "phi_rel0": 0.0}
 
     def build(self) -> None:
-        rel, tau = self.compliant()
-        self.equation(tau, self.param("c") * (rel - self.param("phi_rel0")))
+        super().build()
+        self.equation(self.tau, self.param("c") * (self.phi_rel - self.param("phi_rel0")))
         self.energy("stored", "c*(phi_rel - phi_rel0)**2/2")
 
 
-class Damper(_Compliant):
+class Damper(PartialRotationalCompliant):
     """A viscous rotational damper ``tau = d*der(phi_rel)``.
 
     Examples
@@ -76,10 +62,11 @@ class Damper(_Compliant):
     """
 
     parameters = {"d": 1.0}
+    state_variables = ("phi_rel",)
 
     def build(self) -> None:
-        rel, tau = self.compliant(phi_rel_is_state=True)
-        self.equation(tau, self.param("d") * self.der(rel))
+        super().build()
+        self.equation(self.tau, self.param("d") * self.der(self.phi_rel))
         self.energy("dissipated", "d*der(phi_rel)**2")
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from ..component import Component
 from ..connectors import THERMAL
+from ..interfaces import PartialElement1D
 
 __all__ = ["HeatCapacitor", "ThermalConductor", "FixedTemperature", "HeatFlowSource"]
 
@@ -32,7 +33,7 @@ class HeatCapacitor(Component):
         self.energy("stored", "C*T")
 
 
-class ThermalConductor(Component):
+class ThermalConductor(PartialElement1D):
     """Conduction ``Q = G*(a.T - b.T)`` from port ``a`` to port ``b``.
 
     Examples
@@ -44,12 +45,8 @@ class ThermalConductor(Component):
     parameters = {"G": 1.0}
 
     def build(self) -> None:
-        a, b = self.add_port("a", THERMAL), self.add_port("b", THERMAL)
-        dT, Q = self.variable("dT"), self.variable("Q")
-        self.equation(dT, a.T - b.T)
-        self.equation(a.Q, Q)
-        self.equation(b.Q, -Q)
-        self.equation(Q, self.param("G") * dT)
+        super().build()
+        self.equation(self.Q, self.param("G") * self.dT)
 
 
 class FixedTemperature(Component):

@@ -12,23 +12,10 @@ from __future__ import annotations
 
 from ..component import Component
 from ..connectors import ROTATIONAL, TRANSLATIONAL
+from ..interfaces import PartialCompliant
 
 __all__ = ["Mass", "Spring", "Damper", "Fixed", "Force", "Weight", "RackAndPinion", "RopeDrum",
            "Pulley"]
-
-
-class _Compliant(Component):
-    """Two flanges, a relative position ``s_rel = s_b - s_a`` and a force ``f`` through."""
-
-    def compliant(self, s_rel_is_state: bool = False):
-        a = self.add_port("flange_a", TRANSLATIONAL)
-        b = self.add_port("flange_b", TRANSLATIONAL)
-        s_rel = self.state("s_rel", select="avoid") if s_rel_is_state else self.variable("s_rel")
-        f = self.variable("f")
-        self.equation(s_rel, b.s - a.s)
-        self.equation(b.f, f)
-        self.equation(a.f, -f)
-        return s_rel, f
 
 
 class Mass(Component):
@@ -53,7 +40,7 @@ class Mass(Component):
         self.energy("stored", "m*v**2/2")
 
 
-class Spring(_Compliant):
+class Spring(PartialCompliant):
     """A linear spring ``f = c*(s_rel - s_rel0)``, ``s_rel = flange_b.s - flange_a.s``.
 
     Examples
@@ -65,12 +52,12 @@ class Spring(_Compliant):
     parameters = {"c": 1.0, "s_rel0": 0.0}
 
     def build(self) -> None:
-        s_rel, f = self.compliant()
-        self.equation(f, self.param("c") * (s_rel - self.param("s_rel0")))
+        super().build()
+        self.equation(self.f, self.param("c") * (self.s_rel - self.param("s_rel0")))
         self.energy("stored", "c*(s_rel - s_rel0)**2/2")
 
 
-class Damper(_Compliant):
+class Damper(PartialCompliant):
     """A linear damper ``f = d*der(s_rel)``; its relative position is a state the engine
     eliminates when the flanges fix it (as they usually do).
 
@@ -81,10 +68,11 @@ class Damper(_Compliant):
     """
 
     parameters = {"d": 1.0}
+    state_variables = ("s_rel",)
 
     def build(self) -> None:
-        s_rel, f = self.compliant(s_rel_is_state=True)
-        self.equation(f, self.param("d") * self.der(s_rel))
+        super().build()
+        self.equation(self.f, self.param("d") * self.der(self.s_rel))
         self.energy("dissipated", "d*der(s_rel)**2")
 
 
@@ -173,9 +161,9 @@ class RopeDrum(Component):
     ``(tau - m*g*r)/(J + m*r**2)``.
 
     >>> import sympy
-    >>> from bondsim.components import Model
+    >>> from bondsim.components import ComponentModel
     >>> from bondsim.components.library.rotational import Inertia, Torque
-    >>> winch = Model("winch")
+    >>> winch = ComponentModel("winch")
     >>> motor, drum_J, drum, load, weight = winch.add(
     ...     Torque("motor", tau="tau"), Inertia("J", J="J"), RopeDrum("drum", r="r"),
     ...     Mass("load", m="m"), Weight("G", m="m", g="g"))

@@ -15,8 +15,8 @@ Examples
 --------
 A pendulum: a point mass on a rod of length 0.5 hanging from a hinge.
 
->>> from bondsim.components import Model
->>> model = Model("pendulum")
+>>> from bondsim.components import ComponentModel
+>>> model = ComponentModel("pendulum")
 >>> world, ground, hinge, rod, bob = model.add(
 ...     World("world"), Fixed("ground"), Revolute("hinge"),
 ...     FixedTranslation("rod", rx=0.0, ry=-0.5), Body("bob", m=1.0, I=0.0))
