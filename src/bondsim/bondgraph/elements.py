@@ -70,7 +70,7 @@ if TYPE_CHECKING:
 __all__ = [
     "Element", "BondEnd", "Se", "Sf", "MSe", "MSf", "R", "C", "I", "TF", "GY", "MTF", "MGY",
     "Zero", "One", "Sensor", "De", "Df", "Dq", "Dp", "KINDS",
-    "Source", "Storage", "TwoPort", "Junction",
+    "Source", "Storage", "TwoPort", "Junction", "check_value", "stored_energy",
 ]
 
 
@@ -134,8 +134,30 @@ class BondEnd:
         return self.e * self.f if self.points_in else -self.e * self.f
 
 
-def _check_value(label: str, key: str, value: Any) -> None:
-    """Refuse a number that no physical parameter can take (NaN, infinite, complex)."""
+def check_value(label: str, key: str, value: Any) -> None:
+    """Refuse a number that no physical parameter can take (NaN, infinite, complex).
+
+    Parameters
+    ----------
+    label : str
+        The element, for the message.
+    key : str
+        The parameter, for the message.
+    value : object
+        Anything; only numbers are checked.
+
+    Raises
+    ------
+    ModelError
+        For a NaN, infinite or complex number.
+
+    Examples
+    --------
+    >>> check_value("R:b", "resistance", float("nan"))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    bondsim.core.errors.ModelError: R:b: resistance = nan is not a finite real number; ...
+    """
     if isinstance(value, bool):
         return
     if isinstance(value, sympy.Basic):
@@ -171,6 +193,8 @@ class Element:
 
     Raises
     ------
+    TypeError
+        For a name that is not a str.
     ModelError
         For a name that is not an identifier, an unknown key, or a value that is NaN,
         infinite or complex.
@@ -200,7 +224,9 @@ class Element:
 
     def __init__(self, name: str, *, causality: str | None = None, prefer: str | None = None,
                  **values: Any):
-        if not isinstance(name, str) or not name.isidentifier() or keyword.iskeyword(name):
+        if not isinstance(name, str):
+            raise TypeError(f"{self.kind} element name must be a str, got {name!r}")
+        if not name.isidentifier() or keyword.iskeyword(name):
             raise ModelError(f"{self.kind} element name {name!r} is not a valid identifier")
         self.name = name
         self.key: str | None = None
@@ -250,7 +276,7 @@ class Element:
             raise ModelError(f"{self.label}: unknown parameter {key!r}; allowed: {allowed}")
         if self.key is not None and self.key != key:
             raise ModelError(f"{self.label}: give only one of {self.key} and {key}")
-        _check_value(self.label, key, value)
+        check_value(self.label, key, value)
         self.key, self.value = key, value
 
     @property

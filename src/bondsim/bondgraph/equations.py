@@ -19,7 +19,7 @@ from ..core.equations import Equation, EquationSet
 from ..core.errors import ModelError, ParseError
 from ..core.expressions import as_expression, parse_expression
 from ..core.symbols import derivative_symbol, t
-from .elements import BondEnd, Element, Sensor
+from .elements import BondEnd, Element, Sensor, check_value
 
 if TYPE_CHECKING:
     from .causality import CausalityReport
@@ -299,6 +299,7 @@ class SensorReader:
             if isinstance(raw, sympy.Basic):
                 return raw.xreplace({s: resolve(s.name) for s in raw.free_symbols})
             if isinstance(raw, Number) and not isinstance(raw, bool):
+                check_value(element.label, what, raw)
                 return as_expression(raw)
         except ParseError as error:
             column = None

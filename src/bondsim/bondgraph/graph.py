@@ -105,6 +105,8 @@ class BondGraph:
 
         Raises
         ------
+        TypeError
+            For anything but an element.
         ModelError
             If another element already has its name.
 
@@ -115,7 +117,8 @@ class BondGraph:
         'b'
         """
         if not isinstance(element, Element):
-            raise ModelError(f"can only add bond-graph elements, got {element!r}")
+            raise TypeError(f"BondGraph.add takes a bond-graph element (bs.R('R1'), ...), "
+                            f"got {element!r}")
         existing = self.elements.get(element.name)
         if existing is not None:
             raise ModelError(
@@ -145,6 +148,9 @@ class BondGraph:
 
         Raises
         ------
+        TypeError
+            For an end that is not an element, a name or (element, port), or a port that
+            is not an int.
         ModelError
             For a missing element, a sensor, a bond from an element to itself, a bad port.
 
@@ -180,8 +186,13 @@ class BondGraph:
             if len(end) != 2:
                 raise ModelError(f"a bond end is an element or (element, port), got {end!r}")
             end, port = end
+        if not isinstance(end, (str, Element)):
+            raise TypeError(f"a bond end is an element, its name or (element, port), "
+                            f"got {end!r}")
+        if port is not None and (isinstance(port, bool) or not isinstance(port, int)):
+            raise TypeError(f"the port of bond end {end!r} is an int (1, 2, ...), got {port!r}")
         name = end.name if isinstance(end, Element) else end
-        element = self.elements.get(name) if isinstance(name, str) else None
+        element = self.elements.get(name)
         if element is None:
             raise ModelError(f"bond to missing element {name!r}; add it to the graph first")
         if isinstance(end, Element) and element is not end:
@@ -191,7 +202,7 @@ class BondGraph:
                 f"{element.label} is a sensor: it adds no bond; attach it with at= instead"
             )
         numbers = element.port_numbers()
-        if port is not None and (isinstance(port, bool) or port not in numbers):
+        if port is not None and port not in numbers:
             allowed = (f"its ports are {', '.join(map(str, numbers))}" if numbers
                        else "only two-ports take 1 or 2")
             raise ModelError(f"{element.label} has no port {port!r}; {allowed}")
