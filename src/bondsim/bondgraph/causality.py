@@ -203,6 +203,8 @@ class CausalityReport:
 
     Attributes
     ----------
+    graph : BondGraph
+        The graph the report is about.
     strokes : dict
         Bond number -> name of the element at the stroke end (the one receiving effort).
     integral_causality, derivative_causality : list of str
@@ -213,6 +215,13 @@ class CausalityReport:
         True when some stroke was a free (arbitrary) choice.
     arbitrary_choices : list of str
         The elements or bonds whose causality was chosen freely.
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> report = BondGraph.from_text("Se:E -> 1:a\\n1:a -> R:R1\\n1:a -> C:C1").assign_causality()
+    >>> report.integral_causality, report.arbitrary
+    (['C1'], False)
     """
 
     graph: Any = field(repr=False, compare=False)
@@ -353,7 +362,29 @@ def assign_causality(graph: BondGraph) -> CausalityReport:
 
 def algebraic_loops(graph: BondGraph, eqset: EquationSet,
                     structure: Structure) -> list[list[str]]:
-    """The elements of each algebraic loop the shared structural engine found in `eqset`."""
+    """The elements of each algebraic loop the shared structural engine found in `eqset`.
+
+    Parameters
+    ----------
+    graph : BondGraph
+    eqset : EquationSet
+        The graph's equations (`build_equations`).
+    structure : Structure
+        What `bondsim.core.structure.analyze` found in them.
+
+    Returns
+    -------
+    list of list of str
+        Element names (junctions left out), one list a loop.
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> bg = BondGraph.from_text("Se:E -> 0:n\\n0:n -> R:R1\\n0:n -> 1:a\\n1:a -> R:R2\\n"
+    ...                          "1:a -> R:R3\\n1:a -> C:C1")
+    >>> bg.assign_causality().algebraic_loops  # R2 chosen effort-in, then R3 flow-in
+    [['R2', 'R3']]
+    """
     loops = []
     for block in structure.loops:
         names = dict.fromkeys(eqset.equations[i].origin.split(":", 1)[1]

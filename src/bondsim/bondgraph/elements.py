@@ -516,6 +516,16 @@ class Element:
 class Source(Element):
     """A one-port imposing its effort or its flow; without a value, an input named after it.
 
+    Subclasses set `imposes` (``"e"`` or ``"f"``) and `modulated_form`.
+
+    Parameters
+    ----------
+    name : str
+    causality, prefer : None
+        A source fixes its own causality; these take no value.
+    **values
+        The source's value by its key (``effort`` or ``flow``).
+
     Examples
     --------
     >>> Sf("Q").orientation
@@ -730,7 +740,14 @@ class Storage(Element):
     """A one-port storing energy in one state; integral causality is preferred.
 
     Subclasses set `state_prefix` (``"q"`` or ``"p"``) and `integrates` (the port variable
-    the state integrates: ``"f"`` for a C, ``"e"`` for an I).
+    the state integrates: ``"f"`` for a C, ``"e"`` for an I), and write `law`.
+
+    Parameters
+    ----------
+    name : str
+    causality, prefer : {"integral", "derivative"}, optional
+    **values
+        The element's value by its key.
 
     Examples
     --------

@@ -103,7 +103,27 @@ class SensorReader:
 
     def resolver(self, local: Mapping[str, sympy.Expr],
                  own: tuple[str, str] | None = None) -> Callable[[str], sympy.Expr]:
-        """A function resolving a name of an expression to its symbol (see `value`)."""
+        """A function resolving a name of an expression to its symbol (see `value`).
+
+        Parameters
+        ----------
+        local : mapping
+            Names local to a law (``e``, ``f``, ``q``), looked up first.
+        own : (str, str), optional
+            A name the law may not use, and the message saying why.
+
+        Returns
+        -------
+        callable
+            Name -> sympy expression; raises KeyError for a name it cannot use.
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> resolve = SensorReader(BondGraph.from_text("Sf:Q -> C:k")).resolver({})
+        >>> resolve("q_k"), resolve("t"), resolve("k")
+        (q_k, t, k)
+        """
         def resolve(name: str) -> sympy.Expr:
             if own is not None and name == own[0]:
                 raise KeyError(own[1])
@@ -128,7 +148,18 @@ class SensorReader:
         return resolve
 
     def references(self) -> dict[str, Callable[[str], sympy.Expr]]:
-        """``e(NAME)``, ``f(NAME)``, ``q(NAME)`` and ``p(NAME)`` for the expression parser."""
+        """``e(NAME)``, ``f(NAME)``, ``q(NAME)`` and ``p(NAME)`` for the expression parser.
+
+        Returns
+        -------
+        dict of str to callable
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> SensorReader(BondGraph.from_text("Sf:Q -> C:k")).references()["q"]("k")
+        q_k
+        """
         return {"e": self.effort_of, "f": self.flow_of, "q": self._state_of("q"),
                 "p": self._state_of("p")}
 
@@ -688,6 +719,14 @@ class EquationListing:
     entries : tuple of (str, tuple of str)
         Element label and its equations as text, in the order elements were added.
     summary : str
+        Counts of equations, states, dependent storage, loops and eliminations.
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> listing = BondGraph.from_text("Se:E -> R:R1").equations()
+    >>> listing.entries
+    (('Se:E', ('e[1] = E',)), ('R:R1', ('f[1] = e[1]/R1',)))
     """
 
     entries: tuple[tuple[str, tuple[str, ...]], ...]
@@ -703,7 +742,22 @@ class EquationListing:
 
 
 def listing(graph: BondGraph) -> EquationListing:
-    """See `BondGraph.equations`."""
+    """The causal equations of `graph` per element, and a summary (`BondGraph.equations`).
+
+    Parameters
+    ----------
+    graph : BondGraph
+
+    Returns
+    -------
+    EquationListing
+
+    Examples
+    --------
+    >>> from bondsim import BondGraph
+    >>> print(listing(BondGraph.from_text("Sf:Q -> C:k")).summary)  # doctest: +ELLIPSIS
+    3 equations in 3 unknowns: 1 state equation, ...
+    """
     report = graph.assign_causality()
     eqset = graph.equation_set()
     system = graph.state_equations()

@@ -36,6 +36,13 @@ class Bond:
         Port of a two-port (1 or 2) at that end.
     causality, prefer : str or None
         Fixed or preferred end of the causal stroke, ``"head"`` or ``"tail"``.
+
+    Examples
+    --------
+    >>> bond = Bond(1, "g", "a", tail_port=2)
+    >>> print(bond), bond.other("g"), bond.port("g")
+    bond 1 (g.2 -> a)
+    (None, 'a', 2)
     """
 
     number: int
@@ -47,9 +54,39 @@ class Bond:
     prefer: str | None = None
 
     def other(self, name: str) -> str:
+        """The element at the other end from `name`.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> Bond(1, "E", "R1").other("R1")
+        'E'
+        """
         return self.head if name == self.tail else self.tail
 
     def port(self, name: str) -> int | None:
+        """The port number given at the end `name`, or None.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        int or None
+
+        Examples
+        --------
+        >>> Bond(1, "E", "g", head_port=1).port("g")
+        1
+        """
         return self.head_port if name == self.head else self.tail_port
 
     def __str__(self) -> str:
@@ -102,6 +139,14 @@ class BondGraph:
     # -- building ---------------------------------------------------------------------------
     def add(self, element: Element) -> Element:
         """Add an element and return it.
+
+        Parameters
+        ----------
+        element : Element
+
+        Returns
+        -------
+        Element
 
         Raises
         ------
@@ -308,6 +353,14 @@ class BondGraph:
     # -- structure --------------------------------------------------------------------------
     def bonds_of(self, name: str) -> list[Bond]:
         """The bonds at element `name`, in connection order.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        list of Bond
 
         Examples
         --------

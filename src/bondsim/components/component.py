@@ -91,13 +91,40 @@ class Component:
         self.build()
 
     def build(self) -> None:
-        """Declare ports and variables and add the equations (subclasses)."""
+        """Declare ports and variables and add the equations (subclasses).
+
+        Called once, by the constructor, after the parameter values are set.
+
+        Examples
+        --------
+        >>> from bondsim.components.library.translational import Mass
+        >>> [str(eq) for eq in Mass("m1").equations][:2]
+        ['flange_a_s = s', 'flange_b_s = s']
+        """
         raise NotImplementedError
 
     # --- what build() uses ------------------------------------------------------------------
 
     def add_port(self, name: str, kind: ConnectorType) -> Port:
-        """Declare a port; its variables become unknowns of the component."""
+        """Declare a port; its variables become unknowns of the component.
+
+        Parameters
+        ----------
+        name : str
+            An identifier; the port's variables are ``<name>_<variable>``.
+        kind : ConnectorType
+            Its connector (``TRANSLATIONAL``, ``ELECTRICAL``, ...).
+
+        Returns
+        -------
+        Port
+
+        Examples
+        --------
+        >>> from bondsim.components.library.electrical import Ground
+        >>> Ground("gnd").ports["p"].v
+        p_v
+        """
         port = Port(self, _check_name(name, "port"), kind)
         self.ports[name] = port
         self.variables += list(port.variables.values())
@@ -113,6 +140,22 @@ class Component:
             ``"avoid"`` eliminates it first when states are constrained (a damper's relative
             position), ``"prefer"`` keeps it while another state can go, ``"always"`` never
             eliminates it (a constraint that leaves no other choice is then an error).
+
+        Returns
+        -------
+        sympy.Symbol
+            The state's local symbol.
+
+        Raises
+        ------
+        ModelError
+            For another `select`.
+
+        Examples
+        --------
+        >>> from bondsim.components.library.translational import Damper
+        >>> Damper("d").states, Damper("d").selection
+        ([s_rel], {s_rel: 'avoid'})
         """
         if select not in _SELECT:
             raise ModelError(f"{self.name}: state {name!r} has select={select!r}; use one of "
@@ -124,9 +167,26 @@ class Component:
         return symbol
 
     def energy(self, kind: str, expr: Any) -> None:
-        """Declare an energy term for audits: ``"stored"`` energy, or the power
-        ``"supplied"`` to the model or ``"dissipated"`` (text or sympy, in local names;
-        ``der()`` of a port's across variable is its rate)."""
+        """Declare an energy term for audits.
+
+        Parameters
+        ----------
+        kind : {"stored", "supplied", "dissipated"}
+            Stored energy, or the power supplied to the model or dissipated.
+        expr : str or sympy expression
+            In local names; ``der()`` of a port's across variable is its rate.
+
+        Raises
+        ------
+        ModelError
+            For another `kind`.
+
+        Examples
+        --------
+        >>> from bondsim.components.library.electrical import Resistor
+        >>> Resistor("R1").energy_terms
+        {'dissipated': [R*i**2]}
+        """
         if kind not in ("stored", "supplied", "dissipated"):
             raise ModelError(f"{self.name}: energy kind {kind!r} must be 'stored', 'supplied' "
                              "or 'dissipated'")
@@ -135,13 +195,50 @@ class Component:
         self.energy_terms.setdefault(kind, []).append(as_expression(expr))
 
     def variable(self, name: str) -> sympy.Symbol:
-        """Declare an algebraic unknown."""
+        """Declare an algebraic unknown.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        sympy.Symbol
+            Its local symbol.
+
+        Examples
+        --------
+        >>> from bondsim.components.library.thermal import ThermalConductor
+        >>> ThermalConductor("wall").variables[-2:]
+        [dT, Q]
+        """
         symbol = sympy.Symbol(_check_name(name, "variable"))
         self.variables.append(symbol)
         return symbol
 
     def param(self, name: str) -> sympy.Symbol:
-        """The local symbol of a parameter (its value is put in when flattening)."""
+        """The local symbol of a parameter (its value is put in when flattening).
+
+        Parameters
+        ----------
+        name : str
+            One of the component's `parameters`.
+
+        Returns
+        -------
+        sympy.Symbol
+
+        Raises
+        ------
+        ModelError
+            For a name that is not a parameter of the component.
+
+        Examples
+        --------
+        >>> from bondsim.components.library.electrical import Resistor
+        >>> Resistor("R1").param("R")
+        R
+        """
         return sympy.Symbol(self._parameter(name))
 
     def _parameter(self, name: str) -> str:
@@ -153,6 +250,15 @@ class Component:
         """A parameter whose number is structural (a fixed frame's angle, a joint's axis, a
         rod's zero offset): the number itself in the equations, so the terms it cancels
         vanish, and no parameter of the model. Given as text or sympy, it stays symbolic.
+
+        Parameters
+        ----------
+        name : str
+            One of the component's `parameters`.
+
+        Returns
+        -------
+        sympy.Expr
 
         Examples
         --------
@@ -168,11 +274,45 @@ class Component:
 
     @staticmethod
     def der(x: sympy.Symbol) -> sympy.Symbol:
-        """The time derivative of the state `x`."""
+        """The time derivative of the state `x`.
+
+        Parameters
+        ----------
+        x : sympy.Symbol
+
+        Returns
+        -------
+        sympy.Symbol
+
+        Examples
+        --------
+        >>> import sympy
+        >>> Component.der(sympy.Symbol("v"))
+        dv/dt
+        """
         return derivative_symbol(x)
 
     def equation(self, lhs: Any, rhs: Any = 0) -> None:
-        """Add ``lhs = rhs`` (sympy), or one equation as text ``"m*der(v) = f"``."""
+        """Add ``lhs = rhs`` (sympy), or one equation as text ``"m*der(v) = f"``.
+
+        Parameters
+        ----------
+        lhs : sympy expression or str
+            The left side, or the whole equation as text.
+        rhs : sympy expression, number or str, optional
+            The right side (default 0).
+
+        Raises
+        ------
+        ParseError
+            For text that is not one equation or names something unknown.
+
+        Examples
+        --------
+        >>> from bondsim.components.library.electrical import Capacitor
+        >>> str(Capacitor("C1").equations[-1])
+        'C*dv/dt = i'
+        """
         if isinstance(lhs, str):
             sides = lhs.split("=")
             if len(sides) != 2:
@@ -262,7 +402,27 @@ class _Flat:
 
 
 def connect(a: Port, b: Port) -> tuple[Port, Port]:
-    """Check that two ports can be connected and return them (see `ComponentModel.connect`)."""
+    """Check that two ports can be connected and return them (see `ComponentModel.connect`).
+
+    Parameters
+    ----------
+    a, b : Port
+
+    Returns
+    -------
+    (Port, Port)
+
+    Raises
+    ------
+    ModelError
+        When they are not ports of the same connector type.
+
+    Examples
+    --------
+    >>> from bondsim.components.library.electrical import Ground, Resistor
+    >>> connect(Resistor("R1").n, Ground("gnd").p)
+    (Port(R1.n, electrical), Port(gnd.p, electrical))
+    """
     check_compatible(a, b)
     return a, b
 
@@ -303,8 +463,28 @@ class ComponentModel:
         self.add(*components)
 
     def add(self, *components: Component | ComponentModel) -> Any:
-        """Add components (in the order their states will take); returns them (one or a
-        tuple)."""
+        """Add components (in the order their states will take).
+
+        Parameters
+        ----------
+        *components : Component or ComponentModel
+
+        Returns
+        -------
+        Component, ComponentModel or tuple
+            The one added, or all of them.
+
+        Raises
+        ------
+        ModelError
+            For something else, or a name already taken.
+
+        Examples
+        --------
+        >>> from bondsim.components.library.electrical import Resistor
+        >>> ComponentModel("m").add(Resistor("R1"))
+        Resistor('R1')
+        """
         for c in components:
             if not isinstance(c, (Component, ComponentModel)):
                 raise ModelError(f"model {self.name!r}: {c!r} is not a Component or ComponentModel")
@@ -327,19 +507,70 @@ class ComponentModel:
         return component.ports[name]
 
     def connect(self, a: Port | str, b: Port | str) -> None:
-        """Connect two ports of the same connector type (ports or ``"component.port"``): their
-        across variables become equal and the through variables of every connection set sum
-        to zero. A port left unconnected is a free end: its through variables are zero, as
-        in Modelica."""
+        """Connect two ports of the same connector type.
+
+        Their across variables become equal and the through variables of every connection set
+        sum to zero. A port left unconnected is a free end: its through variables are zero, as
+        in Modelica.
+
+        Parameters
+        ----------
+        a, b : Port or str
+            Ports, or ``"component.port"``.
+
+        Raises
+        ------
+        ModelError
+            For an unknown port or ports of different connector types.
+
+        Examples
+        --------
+        >>> from bondsim.components.library.electrical import Ground, Resistor
+        >>> m = ComponentModel("m")
+        >>> _ = m.add(Resistor("R1"), Ground("gnd"))
+        >>> m.connect("R1.n", "gnd.p"); len(m.connections)
+        1
+        """
         self.connections.append(connect(self._resolve(a), self._resolve(b)))
 
     def port(self, name: str, inner: Port | str) -> Port:
-        """Expose the port of an inner component as this model's port `name`."""
+        """Expose the port of an inner component as this model's port `name`.
+
+        Parameters
+        ----------
+        name : str
+        inner : Port or str
+            A port of a component of the model, or ``"component.port"``.
+
+        Returns
+        -------
+        Port
+
+        Examples
+        --------
+        >>> from bondsim.components.library.electrical import Resistor
+        >>> m = ComponentModel("m")
+        >>> _ = m.add(Resistor("R1"))
+        >>> m.port("a", "R1.p")
+        Port(R1.p, electrical)
+        """
         self.ports[_check_name(name, "port")] = self._resolve(inner)
         return self.ports[name]
 
     def output(self, name: str, expr: Any) -> None:
-        """Add an output: an expression (text or sympy) in the flattened names."""
+        """Add an output: an expression (text or sympy) in the flattened names.
+
+        Parameters
+        ----------
+        name : str
+        expr : str or sympy expression
+
+        Examples
+        --------
+        >>> m = ComponentModel("m")
+        >>> m.output("P", "R1_v*R1_i"); m.outputs
+        {'P': 'R1_v*R1_i'}
+        """
         self.outputs[name] = expr
 
     def __getattr__(self, item: str) -> Any:
@@ -365,10 +596,23 @@ class ComponentModel:
     def equation_set(self) -> EquationSet:
         """The flattened equations of every component and connection, for the engine.
 
+        Returns
+        -------
+        EquationSet
+
         Raises
         ------
         ModelError
             When a connection uses a port outside the model, or names collide.
+
+        Examples
+        --------
+        >>> from bondsim.components.library.electrical import Capacitor, Ground
+        >>> m = ComponentModel("m")
+        >>> c, g = m.add(Capacitor("C1"), Ground("gnd"))
+        >>> m.connect(c.n, g.p)
+        >>> m.equation_set().states
+        [C1_v]
         """
         out = _Flat()
         self._flatten("", out)
@@ -419,7 +663,21 @@ class ComponentModel:
         return out.eqset
 
     def system(self) -> System:
-        """The reduced model as a `System` (structural errors name equations and variables)."""
+        """The reduced model as a `System` (structural errors name equations and variables).
+
+        Returns
+        -------
+        System
+
+        Examples
+        --------
+        >>> from bondsim.components.library.translational import Fixed, Mass, Spring
+        >>> m = ComponentModel("osc")
+        >>> wall, k, mass = m.add(Fixed("wall"), Spring("k"), Mass("m"))
+        >>> m.connect(wall.flange, k.flange_a); m.connect(k.flange_b, mass.flange_a)
+        >>> m.system().states
+        [m_s, m_v]
+        """
         return reduce(self.equation_set(), name=self.name)
 
     def sorting(self) -> Sorting:

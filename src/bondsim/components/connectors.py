@@ -102,6 +102,15 @@ class Port:
     `across` and `through` (a symbol each for a one-pair connector, tuples otherwise); they are
     the component's local symbols ``<port>_<variable>``.
 
+    Parameters
+    ----------
+    component : Component
+        The component the port belongs to.
+    name : str
+        The port's name.
+    kind : ConnectorType
+        Its connector.
+
     Examples
     --------
     >>> from bondsim.components.library.translational import Mass

@@ -22,6 +22,13 @@ __all__ = ["Resistor", "Inductor", "Capacitor", "VoltageSource", "CurrentSource"
 class Resistor(OnePort):
     """``v = R*i``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``R`` (default 1.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> str(Resistor("R1", R=10).equations[-1])
@@ -38,6 +45,13 @@ class Resistor(OnePort):
 
 class Inductor(OnePort):
     """``L*der(i) = v``; state ``<name>_i``.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``L`` (default 1.0): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -56,6 +70,13 @@ class Inductor(OnePort):
 
 class Capacitor(OnePort):
     """``C*der(v) = i``; state ``<name>_v``.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``C`` (default 1.0): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -76,6 +97,13 @@ class VoltageSource(OnePort):
     """``p.v - n.v = V``; an input named after the source unless `V` is given (a number, or
     an expression of ``t``).
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``V`` (an input when not given): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> VoltageSource("u_a").signals
@@ -93,6 +121,13 @@ class VoltageSource(OnePort):
 
 class CurrentSource(OnePort):
     """A current ``I`` from ``p`` to ``n`` through the source; an input unless given.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``I`` (an input when not given): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -112,6 +147,13 @@ class CurrentSource(OnePort):
 class Ground(Component):
     """The reference potential ``p.v = 0``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        None: the ground has no parameters.
+
     Examples
     --------
     >>> list(Ground("gnd").ports)
@@ -125,6 +167,13 @@ class Ground(Component):
 class EMF(OnePort):
     """An ideal electromechanical transducer (DC-motor gyrator) of constant ``psi``:
     ``v = psi*w``, ``flange.tau = -psi*i``, ``w = der(flange.phi)``.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``psi`` (default 1.0): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -153,6 +202,13 @@ class ExcitedEMF(Component):
     The field pins ``field_p``, ``field_n`` carry the field current ``i_f`` with no voltage
     across them: put the field winding's resistance and inductance in series with them
     (see `DCMotor`). Lossless, like `EMF`.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``k_f`` (default 1.0): a number, a sympy expression or expression text.
 
     Examples
     --------

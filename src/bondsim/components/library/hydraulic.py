@@ -20,6 +20,13 @@ __all__ = ["Volume", "Tank", "Orifice", "LinearOrifice", "PipeInertance", "Fixed
 class Volume(Component):
     """A hydraulic capacitance ``C*der(p) = port.q``; state ``<name>_p``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``C`` (default 1.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> Volume("V1", C=1e-9).states
@@ -40,6 +47,14 @@ class Tank(Component):
     """An open tank of area ``A``: ``A*der(h) = port.q``, ``port.p = rho*g*h``; state
     ``<name>_h``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``A`` (default 1.0), ``rho`` (default 1000.0), ``g`` (default 9.81): a number, a sympy
+        expression or expression text.
+
     Examples
     --------
     >>> Tank("tank1", A=2.0).values
@@ -59,6 +74,13 @@ class Tank(Component):
 class Orifice(PartialTwoPort):
     """A turbulent orifice ``q = Cd*sign(dp)*sqrt(|dp|)`` (`Cd` lumps area and density).
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``Cd`` (default 1.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> str(Orifice("valve").equations[-1])
@@ -77,6 +99,13 @@ class Orifice(PartialTwoPort):
 class LinearOrifice(PartialTwoPort):
     """A laminar restriction ``dp = R*q``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``R`` (default 1.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> str(LinearOrifice("R1").equations[-1])
@@ -93,6 +122,13 @@ class LinearOrifice(PartialTwoPort):
 
 class PipeInertance(PartialTwoPort):
     """The fluid inertance of a pipe ``I*der(q) = dp`` (``I = rho*l/A``); state ``<name>_q``.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``I`` (default 1.0): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -112,6 +148,13 @@ class PipeInertance(PartialTwoPort):
 class FixedPressure(Component):
     """A reservoir at the pressure ``p0`` (ambient by default).
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``p0`` (default 0.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> FixedPressure("ambient").values
@@ -127,6 +170,13 @@ class FixedPressure(Component):
 
 class PressureSource(Component):
     """A pressure ``P`` imposed at its port; an input named after the source unless given.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``P`` (an input when not given): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -145,6 +195,13 @@ class PressureSource(Component):
 class FlowSource(Component):
     """A volume flow ``Q`` delivered out of its port; an input named after the source unless
     given.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``Q`` (an input when not given): a number, a sympy expression or expression text.
 
     Examples
     --------

@@ -16,6 +16,13 @@ __all__ = ["Inertia", "Spring", "Damper", "Fixed", "Torque", "IdealGear"]
 class Inertia(Component):
     """A rotor ``J*der(w) = flange_a.tau + flange_b.tau``; states ``<name>_phi``, ``<name>_w``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``J`` (default 1.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> Inertia("rotor", J=0.01).states
@@ -38,6 +45,14 @@ class Inertia(Component):
 class Spring(PartialRotationalCompliant):
     """A torsion spring ``tau = c*(phi_rel - phi_rel0)``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``c`` (default 1.0), ``phi_rel0`` (default 0.0): a number, a sympy expression or expression
+        text.
+
     Examples
     --------
     >>> Spring("shaft", c=50).values
@@ -54,6 +69,13 @@ class Spring(PartialRotationalCompliant):
 
 class Damper(PartialRotationalCompliant):
     """A viscous rotational damper ``tau = d*der(phi_rel)``.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``d`` (default 1.0): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -73,6 +95,13 @@ class Damper(PartialRotationalCompliant):
 class Fixed(Component):
     """A flange fixed at the angle ``phi0``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``phi0`` (default 0.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> Fixed("housing").values
@@ -87,6 +116,13 @@ class Fixed(Component):
 
 class Torque(Component):
     """A torque ``tau`` driving its flange; an input named after the source unless given.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``tau`` (an input when not given): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -105,6 +141,13 @@ class Torque(Component):
 class IdealGear(Component):
     """A lossless gear of ratio ``phi_a/phi_b``: ``phi_a = ratio*phi_b``,
     ``ratio*tau_a + tau_b = 0``.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``ratio`` (default 1.0): a number, a sympy expression or expression text.
 
     Examples
     --------

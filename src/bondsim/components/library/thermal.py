@@ -17,6 +17,13 @@ __all__ = ["HeatCapacitor", "ThermalConductor", "FixedTemperature", "HeatFlowSou
 class HeatCapacitor(Component):
     """A lumped heat capacity ``C*der(T) = port.Q``; state ``<name>_T``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``C`` (default 1.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> HeatCapacitor("body", C=450.0).states
@@ -36,6 +43,13 @@ class HeatCapacitor(Component):
 class ThermalConductor(PartialElement1D):
     """Conduction ``Q = G*(a.T - b.T)`` from port ``a`` to port ``b``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``G`` (default 1.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> str(ThermalConductor("wall", G=2).equations[-1])
@@ -51,6 +65,13 @@ class ThermalConductor(PartialElement1D):
 
 class FixedTemperature(Component):
     """A port held at the temperature ``T0`` (ambient).
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``T0`` (default 293.15): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -68,6 +89,13 @@ class FixedTemperature(Component):
 class HeatFlowSource(Component):
     """A heat flow ``Q`` delivered out of its port; an input named after the source unless
     given.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``Q`` (an input when not given): a number, a sympy expression or expression text.
 
     Examples
     --------

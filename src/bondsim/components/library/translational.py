@@ -21,6 +21,13 @@ __all__ = ["Mass", "Spring", "Damper", "Fixed", "Force", "Weight", "RackAndPinio
 class Mass(Component):
     """A sliding mass ``m*der(v) = flange_a.f + flange_b.f``; states ``<name>_s``, ``<name>_v``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``m`` (default 1.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> Mass("cart", m=2.0).states
@@ -43,6 +50,14 @@ class Mass(Component):
 class Spring(PartialCompliant):
     """A linear spring ``f = c*(s_rel - s_rel0)``, ``s_rel = flange_b.s - flange_a.s``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``c`` (default 1.0), ``s_rel0`` (default 0.0): numbers, sympy expressions
+        or expression text.
+
     Examples
     --------
     >>> [str(eq) for eq in Spring("k1", c=100).equations][-1]
@@ -60,6 +75,13 @@ class Spring(PartialCompliant):
 class Damper(PartialCompliant):
     """A linear damper ``f = d*der(s_rel)``; its relative position is a state the engine
     eliminates when the flanges fix it (as they usually do).
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``d`` (default 1.0): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -79,6 +101,13 @@ class Damper(PartialCompliant):
 class Fixed(Component):
     """A flange fixed at ``s0``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``s0`` (default 0.0): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> list(Fixed("wall").ports)
@@ -94,6 +123,13 @@ class Fixed(Component):
 class Force(Component):
     """A force ``F`` pushing its flange along ``s``; an input named after the source unless
     `F` is given.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``F`` (an input when not given): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -116,6 +152,13 @@ class Weight(Component):
     Give it the same mass as the body it hangs on, e.g. ``Mass("m1", m="m1")`` and
     ``Weight("G1", m="m1")``.
 
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``m`` (default 1.0), ``g`` (default 9.81): a number, a sympy expression or expression text.
+
     Examples
     --------
     >>> [str(eq) for eq in Weight("G1", m="m1").equations]
@@ -132,6 +175,13 @@ class Weight(Component):
 class RackAndPinion(Component):
     """An ideal rack and pinion of pinion radius ``r``: ``flange_t.s = r*flange_r.phi``,
     ``flange_r.tau + r*flange_t.f = 0`` (lossless).
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``r`` (default 1.0): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -154,6 +204,13 @@ class RopeDrum(Component):
     end in by ``r*phi`` (``rope.s = r*flange.phi``), and the rope tension loads the drum,
     ``flange.tau = r*tension`` with ``tension = -rope.f`` (lossless; put the drum's inertia
     on its flange).
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``r`` (default 1.0): a number, a sympy expression or expression text.
 
     Examples
     --------
@@ -198,6 +255,14 @@ class Pulley(Component):
     With ``J = 0`` (the default) the pulley is massless and frictionless: both tensions are
     equal. Otherwise it turns by ``phi`` (state ``<name>_phi``, ``<name>_w``) with
     ``rope_a.s = r*phi`` and ``J*der(w) = r*(tension_b - tension_a)``.
+
+    Parameters
+    ----------
+    name : str
+        The component's name; its flattened variables are ``<name>_<variable>``.
+    **values
+        ``r`` (default 1.0), ``J`` (default 0.0), ``l`` (default 0.0): numbers, sympy
+        expressions or expression text.
 
     Examples
     --------
