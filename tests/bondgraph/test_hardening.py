@@ -80,9 +80,10 @@ def test_modulated_transformer_through_zero_stops_with_a_simulation_error():
                         params={"m": 1})
 
 
-@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf"), 1 + 2j])
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf"), 1 + 2j, 10**400])
 def test_non_finite_or_complex_values_are_refused_when_given(value):
-    """R(resistance=nan) gave a run full of NaN reported as success."""
+    """R(resistance=nan) gave a run full of NaN reported as success; 10**400 an
+    OverflowError at derivation."""
     with pytest.raises(bs.ModelError, match="R:r: resistance .* finite real"):
         bs.R("r", resistance=value)
     with pytest.raises(bs.ModelError, match="C:k: compliance .* finite real"):

@@ -163,7 +163,12 @@ def check_value(label: str, key: str, value: Any) -> None:
     if isinstance(value, sympy.Basic):
         bad = value.is_number and not (value.is_extended_real and value.is_finite)
     elif isinstance(value, Number):
-        bad = not cmath.isfinite(complex(value)) or complex(value).imag != 0
+        try:
+            z = complex(value)
+        except (OverflowError, TypeError, ValueError):  # beyond a double's range
+            bad = True
+        else:
+            bad = not cmath.isfinite(z) or z.imag != 0
     else:
         return
     if bad:
