@@ -19,7 +19,7 @@ from bondsim.components import (
     THERMAL,
     TRANSLATIONAL,
     BondGraphComponent,
-    Model,
+    ComponentModel,
 )
 from bondsim.components.library import electrical as el
 from bondsim.components.library import rotational as rot
@@ -80,7 +80,7 @@ def msd_bond_graph():
 
 
 def msd_components():
-    model = Model("msd")
+    model = ComponentModel("msd")
     F, mass, spring, damper, wall = model.add(
         tr.Force("F"), tr.Mass("mass", m=M), tr.Spring("spring", c=K),
         tr.Damper("damper", d=B), tr.Fixed("wall"))
@@ -169,7 +169,7 @@ def _motor_mechanics(model, drive):
 
 
 def motor_components():
-    model = Model("motor")
+    model = ComponentModel("motor")
     u, gnd, Ra, La, emf = model.add(el.VoltageSource("u"), el.Ground("gnd"),
                                     el.Resistor("Ra", R=RA), el.Inductor("La", L=LA),
                                     el.EMF("emf", psi=KM))
@@ -233,7 +233,7 @@ MOTOR_CIRCUIT = """
 def _mixed_motor(text, outputs=None):
     """The motor's circuit and gyrator as a bond graph (`text`) with the shaft as a
     rotational port, fed by a component source and driving the component rotor."""
-    model = Model("mixed", outputs=outputs)
+    model = ComponentModel("mixed", outputs=outputs)
     u, gnd = model.add(el.VoltageSource("u"), el.Ground("gnd"))
     motor = model.add(BondGraphComponent(
         "motor", bs.BondGraph.from_text(text),
@@ -271,7 +271,7 @@ def test_bond_graph_rl_circuit_feeds_component_emf():
         1:i -> I:La
         1:i -> Se:e
     """)
-    model = Model("mixed")
+    model = ComponentModel("mixed")
     u, gnd, emf = model.add(el.VoltageSource("u"), el.Ground("gnd"), el.EMF("emf", psi=KM))
     arm = model.add(BondGraphComponent("arm", bg, ports={"u": ELECTRICAL, "e": ELECTRICAL},
                                        Ra=RA, La=LA))
@@ -303,7 +303,7 @@ def test_bond_graph_rl_circuit_feeds_component_emf():
 def test_bond_graph_translational_port_next_to_a_component_mass():
     """A bond-graph mass-spring-damper pushed through a component mass: the two masses are
     one body; the engine keeps one of the momenta (derivative causality across front ends)."""
-    model = Model("two")
+    model = ComponentModel("two")
     F, mass = model.add(tr.Force("F"), tr.Mass("extra", m=1.0))
     msd = model.add(BondGraphComponent("msd", msd_bond_graph(), ports={"F": TRANSLATIONAL},
                                        m=M, b=B, k=K))
@@ -321,7 +321,7 @@ def test_flow_source_port_and_two_flanges():
     bg = bs.BondGraph.from_text("Sf:v -> R:b")
     damper = BondGraphComponent("d", bg, ports={"v": (TRANSLATIONAL, "flange_a", "flange_b")},
                                 b=B)
-    model = Model("pull")
+    model = ComponentModel("pull")
     wall, body, F = model.add(tr.Fixed("wall"), tr.Mass("body", m=M), tr.Force("F"))
     model.add(damper)
     model.connect(wall.flange, damper.flange_a)
@@ -362,7 +362,7 @@ def test_derivative_causality_preference_is_kept():
     assert alone.dependent == {sympy.Symbol("p_m2"): sympy.sympify("m2*p_m1/m1")}
     comp = BondGraphComponent("pair", bg, ports={"F": TRANSLATIONAL})
     assert comp.selection[sympy.Symbol("p_m2")] == "avoid"
-    model = Model("push")
+    model = ComponentModel("push")
     F = model.add(tr.Force("F"))
     model.add(comp)
     model.connect(F.flange, comp.F)
@@ -394,7 +394,7 @@ def test_source_with_a_value_is_refused():
 
 
 def test_wrong_connector_kind_is_refused_at_connect():
-    model = Model("bad")
+    model = ComponentModel("bad")
     F = model.add(tr.Force("F"))
     msd = model.add(BondGraphComponent("msd", msd_bond_graph(), ports={"F": ROTATIONAL}))
     with pytest.raises(bs.ModelError, match="cannot connect"):
@@ -426,7 +426,7 @@ def test_parameter_defaults_and_expressions():
         1:i -> R:R2
         1:i -> C:C1
     """)
-    model = Model("rc")
+    model = ComponentModel("rc")
     u, gnd = model.add(el.VoltageSource("u"), el.Ground("gnd"))
     rc = model.add(BondGraphComponent("rc", bg, ports={"u": (ELECTRICAL, "p", "n")}, R1=5.0,
                                       C1=1e-3))

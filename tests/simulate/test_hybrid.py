@@ -193,7 +193,7 @@ def test_zeno_is_stopped():
 def test_modes_from_component_models():
     """The same clutch from library inertias: slipping, a friction torque pair between them;
     stuck, the flanges connected (the engine makes the two one body)."""
-    from bondsim.components import ROTATIONAL, Component, Model
+    from bondsim.components import ROTATIONAL, Component, ComponentModel
     from bondsim.components.library.rotational import Inertia, Torque
 
     class Friction(Component):
@@ -205,7 +205,7 @@ def test_modes_from_component_models():
             self.equation(b.tau, "-s*mu_k*Fn")
 
     def bodies(name):
-        model = Model(name, outputs={"tau_c": "J2_flange_a_tau"})
+        model = ComponentModel(name, outputs={"tau_c": "J2_flange_a_tau"})
         drive, load, j1, j2 = model.add(Torque("tau"), Torque("load"), Inertia("J1", J=J1),
                                         Inertia("J2", J=J2))
         model.connect(drive.flange, j1.flange_a)
