@@ -1147,8 +1147,9 @@ class Junction(Element):
         for end in ends:
             if end is not strong:
                 eq.add(common(end), common(strong), solve_for=common(end))
-        rest = sum(((1 if end.points_in else -1) * summed(end) for end in ends
-                    if end is not strong), sympy.Integer(0))
+        # one Add of all terms: summing them one by one is quadratic in the bonds
+        rest = sympy.Add(*((1 if end.points_in else -1) * summed(end) for end in ends
+                           if end is not strong))
         sigma = 1 if strong.points_in else -1
         eq.add(summed(strong), -sigma * rest, solve_for=summed(strong))
 
