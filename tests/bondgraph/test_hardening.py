@@ -196,3 +196,10 @@ def test_from_file_too_large(tmp_path, monkeypatch):
     monkeypatch.setattr(config, "MAX_FILE_BYTES", 50)
     with pytest.raises(bs.ModelError, match="MAX_FILE_BYTES"):
         bs.BondGraph.from_file(path)
+
+
+def test_bond_graph_constructor_argument_types():
+    with pytest.raises(TypeError, match="name must be a str"):
+        bs.BondGraph(name=5)
+    with pytest.raises(TypeError, match="params must be a mapping"):
+        bs.BondGraph(params=[("k", 1)])

@@ -106,6 +106,11 @@ class BondGraph:
     params : mapping, optional
         Parameter name -> default value (a number or an expression).
 
+    Raises
+    ------
+    TypeError
+        For a name that is not a str or params that are not a mapping.
+
     Examples
     --------
     >>> import bondsim as bs
@@ -122,6 +127,11 @@ class BondGraph:
     """
 
     def __init__(self, name: str | None = None, params: Mapping[str, Any] | None = None):
+        if name is not None and not isinstance(name, str):
+            raise TypeError(f"BondGraph: name must be a str, got {name!r}")
+        if params is not None and not isinstance(params, Mapping):
+            raise TypeError(f"BondGraph: params must be a mapping of name -> default value, "
+                            f"got {type(params).__name__}")
         self.name = name
         self.elements: dict[str, Element] = {}
         self.bonds: list[Bond] = []

@@ -652,8 +652,12 @@ class ComponentModel:
         taken = {*eqset.states, *eqset.algebraic, *eqset.inputs, t}
         taken |= {derivative_symbol(x) for x in eqset.states}
         free = set().union(*(eq.residual.free_symbols for eq in eqset.equations))
+        # Names no component declares (a parameter expression's, a World's gravity read by a
+        # body without a World) become parameters here, not only in System: the structural
+        # engine needs every parameter in the equation set (its reference point for safe
+        # pivots and its check for unresolved variables).
         for symbol in sorted(free - taken - set(eqset.params), key=lambda s: s.name):
-            eqset.params[symbol] = None  # named by the user in a parameter expression
+            eqset.params[symbol] = None
         known = {s.name: s for s in [*out.eqset.states, *out.eqset.algebraic, *out.eqset.inputs,
                                      *out.eqset.params, t]}
         for name, expr in self.outputs.items():
