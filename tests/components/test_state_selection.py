@@ -14,7 +14,7 @@ import sympy as sp
 
 import bondsim as bs
 from bondsim import config
-from bondsim.components import Model
+from bondsim.components import ComponentModel
 from bondsim.components.planar import Body, Fixed, FixedTranslation, Revolute, World
 from bondsim.core.structure import state_pivots
 
@@ -98,7 +98,7 @@ def test_the_raw_double_pendulum_swings_past_horizontal_conserving_energy(
 
 def library_double_pendulum():
     """The same rods from the planar library (the second joint's angle is relative)."""
-    model = Model("double")
+    model = ComponentModel("double")
     model.add(World("world", g="g"))
     previous = model.add(Fixed("ground")).frame
     for i in (1, 2):
