@@ -681,13 +681,47 @@ class R(Element):
                          causality=causality, prefer=prefer)
 
     def fixed_causality(self) -> dict[int, bool]:
+        """The causality ``causality=`` fixes: ``{1: True}`` for effort_in, else none.
+
+        Returns
+        -------
+        dict
+
+        Examples
+        --------
+        >>> R("b", causality="effort_in").fixed_causality(), R("b").fixed_causality()
+        ({1: True}, {})
+        """
         return {} if self.causality is None else {1: self.causality == "effort_in"}
 
     def preferred_causality(self) -> dict[int, bool]:
+        """``prefer=``, else the causality the law is written for (a flow law takes effort).
+
+        Returns
+        -------
+        dict
+
+        Examples
+        --------
+        >>> R("b").preferred_causality(), R("b", flow="e/2").preferred_causality()
+        ({1: False}, {1: True})
+        """
         word = self.prefer or ("effort_in" if self.key == "flow" else "flow_in")
         return {1: word == "effort_in"}
 
     def equations(self, eq: ElementEquations) -> None:
+        """``e = r*f`` or ``f = e/r`` as the causality gives, or the nonlinear law.
+
+        Parameters
+        ----------
+        eq : ElementEquations
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> [str(e) for e in BondGraph.from_text("Sf:Q -> R:b").equation_set().equations]
+        ['f[1] = Q', 'e[1] = b*f[1]']
+        """
         end = eq.ends[0]
         e, f, s = end.e, end.f, end.sign()
         eq.energy("dissipated", end.power_in)
@@ -851,6 +885,26 @@ class C(Storage):
                          causality=causality, prefer=prefer)
 
     def law(self, eq: ElementEquations, x: sympy.Symbol, local: dict) -> sympy.Expr:
+        """The effort: ``q/compliance``, ``stiffness*q`` or the effort law in ``q``.
+
+        Parameters
+        ----------
+        eq : ElementEquations
+        x : sympy.Symbol
+            The state ``q_<name>``.
+        local : dict
+            The names the law may use.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Sf:Q -> C:k  stiffness = 3").equation_set().equations[1].rhs
+        3*q_k
+        """
         raw = self.value if self.value is not None else eq.param()
         if self.key == "effort":
             return eq.value(raw, "effort", local, own="e")
@@ -892,6 +946,26 @@ class I(Storage):  # the textbook name of the element
                          causality=causality, prefer=prefer)
 
     def law(self, eq: ElementEquations, x: sympy.Symbol, local: dict) -> sympy.Expr:
+        """The flow: ``p/inertance`` (or ``p/mass``) or the flow law in ``p``.
+
+        Parameters
+        ----------
+        eq : ElementEquations
+        x : sympy.Symbol
+            The state ``p_<name>``.
+        local : dict
+            The names the law may use.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Se:F -> I:m  mass = 2").equation_set().equations[1].rhs
+        p_m/2
+        """
         raw = self.value if self.value is not None else eq.param()
         if self.key == "flow":
             return eq.value(raw, "flow", local, own="f")
@@ -999,6 +1073,19 @@ class TF(TwoPort):
     modulated_form = "MTF"
 
     def equations(self, eq: ElementEquations) -> None:
+        """``e1 = m*e2``, ``f2 = m*f1``, solved as the causality at port 1 gives.
+
+        Parameters
+        ----------
+        eq : ElementEquations
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> bg = BondGraph.from_text("Se:E -> TF:g\\nTF:g -> R:b")
+        >>> [str(e) for e in bg.equation_set().equations if e.origin == "TF:g"]
+        ['e[2] = e[1]/g', 'f[1] = f[2]/g']
+        """
         p1, p2 = eq.ends
         e1, f1, e2, f2 = p1.e, p1.f, p2.e, p2.f
         s12 = p1.sign(True) * p2.sign(False)
@@ -1031,6 +1118,19 @@ class GY(TwoPort):
     turns = True
 
     def equations(self, eq: ElementEquations) -> None:
+        """``e1 = r*f2``, ``e2 = r*f1``, solved as the causality at port 1 gives.
+
+        Parameters
+        ----------
+        eq : ElementEquations
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> bg = BondGraph.from_text("Sf:Q -> GY:g\\nGY:g -> R:b")
+        >>> [str(e) for e in bg.equation_set().equations if e.origin == "GY:g"]
+        ['e[1] = f[2]*g', 'e[2] = f[1]*g']
+        """
         p1, p2 = eq.ends
         e1, f1, e2, f2 = p1.e, p1.f, p2.e, p2.f
         s1, s2 = p1.sign(True), p2.sign(False)
@@ -1261,6 +1361,23 @@ class De(Sensor):
     kind = "De"
 
     def measure(self, reader: SensorReader, target: Element) -> sympy.Expr:
+        """The effort of the target (a one-port or a 0-junction).
+
+        Parameters
+        ----------
+        reader : SensorReader
+        target : Element
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Se:E -> 0:n\\n0:n -> R:b\\n0:n -> De:p").state_equations().g
+        Matrix([[E]])
+        """
         return reader.effort_of(target.name)
 
 
@@ -1281,6 +1398,23 @@ class Df(Sensor):
     kind = "Df"
 
     def measure(self, reader: SensorReader, target: Element) -> sympy.Expr:
+        """The flow of the target (a one-port or a 1-junction).
+
+        Parameters
+        ----------
+        reader : SensorReader
+        target : Element
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Sf:Q -> 1:v\\n1:v -> R:b\\n1:v -> Df:w").state_equations().g
+        Matrix([[Q]])
+        """
         return reader.flow_of(target.name)
 
 
@@ -1301,6 +1435,23 @@ class Dq(Sensor):
     kind = "Dq"
 
     def measure(self, reader: SensorReader, target: Element) -> sympy.Expr:
+        """``q`` of a C, or the integral of the target's flow as a new state ``q_<name>``.
+
+        Parameters
+        ----------
+        reader : SensorReader
+        target : Element
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Sf:Q -> R:b\\nR:b -> Dq:x").state_equations().g
+        Matrix([[q_x]])
+        """
         if "q" in target.states():
             return reader.state(target.states()["q"])
         return reader.integral(f"q_{self.name}", reader.flow_of(target.name), self)
@@ -1323,6 +1474,23 @@ class Dp(Sensor):
     kind = "Dp"
 
     def measure(self, reader: SensorReader, target: Element) -> sympy.Expr:
+        """``p`` of an I, or the integral of the target's effort as a new state ``p_<name>``.
+
+        Parameters
+        ----------
+        reader : SensorReader
+        target : Element
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim import BondGraph
+        >>> BondGraph.from_text("Se:F -> I:m\\nI:m -> Dp:imp").state_equations().g
+        Matrix([[p_m]])
+        """
         if "p" in target.states():
             return reader.state(target.states()["p"])
         return reader.integral(f"p_{self.name}", reader.effort_of(target.name), self)
