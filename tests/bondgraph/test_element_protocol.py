@@ -244,3 +244,15 @@ def test_user_kind_errors_name_the_element():
     bg.connect("v", ("k", 1))
     with pytest.raises(bs.ModelError, match="CF:k has 1 bonds"):
         bg.state_equations()
+
+
+def test_user_kind_in_the_bond_list_syntax(monkeypatch):
+    """Registered in `KINDS` (here only for this test), a user kind is written in text as
+    `RQ:NAME key = value` like any built-in kind."""
+    from bondsim.bondgraph.elements import KINDS
+
+    monkeypatch.setitem(KINDS, "RQ", QuadraticR)
+    bg = bs.BondGraph.from_text("Sf:Q -> 1:j\n1:j -> RQ:drag  a = 3\noutput F = e(drag)")
+    assert isinstance(bg.elements["drag"], QuadraticR)
+    Q = sp.Symbol("Q")
+    assert sp.simplify(bg.state_equations().g[0] - 3 * Q * sp.Abs(Q)) == 0

@@ -45,6 +45,8 @@ its bond's effort and flow and the causality the strokes give):
 >>> _ = bg.connect("Q", "j"), bg.connect("j", "drag")
 >>> bg.state_equations(outputs={"e_drag": "e(drag)"}).g
 Matrix([[2*Q*Abs(Q)]])
+
+To write the kind in the bond-list syntax (``RQ:drag  a = 2``), register it in `KINDS`.
 """
 
 from __future__ import annotations
