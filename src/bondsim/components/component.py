@@ -648,16 +648,9 @@ class ComponentModel:
                 out.eqset.equations.append(
                     Equation(sympy.Add(*(pairs[k][1] for pairs, _ in members)), sympy.S.Zero,
                              where))
-        eqset = out.eqset
-        taken = {*eqset.states, *eqset.algebraic, *eqset.inputs, t}
-        taken |= {derivative_symbol(x) for x in eqset.states}
-        free = set().union(*(eq.residual.free_symbols for eq in eqset.equations))
         # Names no component declares (a parameter expression's, a World's gravity read by a
-        # body without a World) become parameters here, not only in System: the structural
-        # engine needs every parameter in the equation set (its reference point for safe
-        # pivots and its check for unresolved variables).
-        for symbol in sorted(free - taken - set(eqset.params), key=lambda s: s.name):
-            eqset.params[symbol] = None
+        # body without a World) become parameters of the equation set.
+        out.eqset.declare_free_parameters()
         known = {s.name: s for s in [*out.eqset.states, *out.eqset.algebraic, *out.eqset.inputs,
                                      *out.eqset.params, t]}
         for name, expr in self.outputs.items():

@@ -8,7 +8,7 @@ from typing import Any
 import sympy
 
 from .expressions import as_expression
-from .symbols import derivative_symbol, t
+from .symbols import derivative_symbol, free_parameters, t
 
 __all__ = ["Equation", "EquationSet"]
 
@@ -119,6 +119,25 @@ class EquationSet:
     names: dict[sympy.Symbol, str] = field(default_factory=dict)
     energy: dict[str, dict[str, sympy.Expr]] = field(default_factory=dict)
     time: sympy.Symbol = t
+
+    def declare_free_parameters(self) -> None:
+        """Declare every symbol of the equations that is no variable a parameter without
+        default (`bondsim.core.symbols.free_parameters`): the structural engine needs the
+        complete parameter set (its reference point for safe pivots, its check for
+        unresolved variables).
+
+        Examples
+        --------
+        >>> x, k = sympy.symbols("x k")
+        >>> eqset = EquationSet([x], [], [Equation(derivative_symbol(x), -k * x, "decay")])
+        >>> eqset.declare_free_parameters()
+        >>> eqset.params
+        {k: None}
+        """
+        taken = {*self.states, *self.algebraic, *self.inputs, self.time, *self.params}
+        taken |= {derivative_symbol(x) for x in self.states}
+        for symbol in free_parameters((eq.residual for eq in self.equations), taken):
+            self.params[symbol] = None
 
     @property
     def derivatives(self) -> dict[sympy.Symbol, sympy.Symbol]:

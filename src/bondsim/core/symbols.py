@@ -9,7 +9,7 @@ import sympy
 
 from .errors import ModelError
 
-__all__ = ["t", "derivative_symbol", "resolve_values", "symbol_names"]
+__all__ = ["t", "derivative_symbol", "resolve_values", "symbol_names", "free_parameters"]
 
 #: Time, a plain symbol so that ``sympy.Symbol("t")`` in user code is the same.
 t = sympy.Symbol("t")
@@ -111,3 +111,35 @@ def resolve_values(
             f"expected {len(symbols)} {what} values ({', '.join(by_name)}), got {len(values)}"
         )
     return dict(zip(symbols, values))
+
+
+def free_parameters(exprs: Iterable[sympy.Basic], taken: Iterable[sympy.Symbol]
+                    ) -> list[sympy.Symbol]:
+    """The symbols of `exprs` that are not `taken`: the parameters nobody declared.
+
+    This is the one "free symbols become parameters" step: `System`, the equation sets of the
+    front ends and the structural engine all name undeclared symbols parameters this way.
+
+    Parameters
+    ----------
+    exprs : iterable of sympy expressions
+    taken : iterable of sympy.Symbol
+        States, their derivatives, algebraic variables, inputs, time and the parameters
+        already declared.
+
+    Returns
+    -------
+    list of sympy.Symbol
+        Sorted by name, so that parameter order does not depend on set order.
+
+    Examples
+    --------
+    >>> x, k, m = sympy.symbols("x k m")
+    >>> free_parameters([-k * x / m], [x])
+    [k, m]
+    """
+    taken = set(taken)
+    free: set[sympy.Symbol] = set()
+    for expr in exprs:
+        free |= expr.free_symbols
+    return sorted(free - taken, key=lambda s: s.name)

@@ -17,7 +17,7 @@ from .derivatives import sparse_matrix as _matrix
 from .energy import Energy
 from .errors import ModelError, optional_import
 from .expressions import as_expression
-from .symbols import derivative_symbol, resolve_values, t
+from .symbols import derivative_symbol, free_parameters, resolve_values, t
 
 __all__ = ["System", "LinearSystem", "FrozenDict", "Symbols"]
 
@@ -366,12 +366,8 @@ class System:
             if symbol in taken:
                 raise ModelError(f"{symbol} is a parameter and also a state, input or variable")
             params[symbol] = _check_default(symbol, value)
-        free = set()
-        for matrix in (self.f, self.g, self.residuals):
-            free |= matrix.free_symbols
-        for expr in self.dependent.values():
-            free |= expr.free_symbols
-        for symbol in sorted(free - taken - set(params), key=lambda s: s.name):
+        exprs = [self.f, self.g, self.residuals, *self.dependent.values()]
+        for symbol in free_parameters(exprs, taken | set(params)):
             params[symbol] = None
         return params
 

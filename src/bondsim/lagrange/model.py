@@ -561,14 +561,10 @@ class LagrangianModel:
         equations += [Equation(g, 0, f"constraint {k + 1}: {g} = 0")
                       for k, g in enumerate(self.implicit_constraints)]
         g, output_names = self._outputs(outputs)
-        params = dict(self.params)
-        known = set(q) | set(v) | set(self.inputs) | set(multipliers) | {t}
-        for eq in equations:
-            for symbol in eq.residual.free_symbols - known - {d(x) for x in q + v}:
-                params.setdefault(symbol, None)
         eqset = EquationSet(states=q + v, algebraic=multipliers, equations=equations,
-                            inputs=self.inputs, params=params,
+                            inputs=self.inputs, params=dict(self.params),
                             outputs=dict(zip(output_names, g)), energy=self.energy.terms)
+        eqset.declare_free_parameters()
         return reduce(eqset, name=name or self.name)
 
     def _dependent(self) -> dict[sympy.Symbol, sympy.Expr]:
