@@ -15,6 +15,7 @@ from __future__ import annotations
 
 # --- time responses ---------------------------------------------------------------------------
 GRID_POINTS = 1001  # output points when a time argument is a number T (the interval [0, T])
+MODEL_T_END = 10.0  # end time of a model file (and the CLI) without [simulation] t_end
 MAX_OUTPUT_POINTS = 10_000_000  # output points x variables a result may hold
 MAX_EVENTS = 10_000  # event occurrences before a run stops
 

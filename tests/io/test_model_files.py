@@ -105,7 +105,7 @@ def test_tables_form_gives_the_same_system_as_the_text():
     (MSD.replace('F = "step', 'G = "step'), 18, 5, "no input 'G'"),
     (MSD.replace("points = 51", "points = 1.5"), 25, 10, "expected an integer"),
     (MSD.replace('Fk = "e(k)"', 'Fk = "e(zz)"'), 21, 6, "no element named 'zz'"),
-    (MSD.replace("t_end = 5.0", 'method = "Euler"'), 24, 10, "expected one of RK45"),
+    (MSD.replace("t_end = 5.0", 'method = "Euler"'), 24, 10, "one of RK45"),
     (MSD.replace("b = 0.4", "b = true"), 11, 5, "expected a number"),
 ])
 def test_errors_name_file_line_and_what_was_expected(text, line, column, words):

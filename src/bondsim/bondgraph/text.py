@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 
 import sympy
 
+from .. import config
 from ..core.errors import ModelError, ParseError
 from ..core.expressions import parse_expression
 from .elements import KINDS, Element, Junction, Sensor
@@ -31,7 +32,7 @@ from .elements import KINDS, Element, Junction, Sensor
 if TYPE_CHECKING:
     from .graph import BondGraph
 
-__all__ = ["parse_bond_graph"]
+__all__ = ["parse_bond_graph", "text_lines"]
 
 _END = r"[\w:.]+"
 _BOND = re.compile(rf"(?P<a>{_END})\s*(?P<arrow>\|->|->\||->)\s*(?P<b>{_END})(?P<rest>.*)")
@@ -43,6 +44,60 @@ _PAIR = re.compile(r"\s*(?P<key>[A-Za-z_]\w*)\s*=(?!=)\s*(?P<value>.*?)\s*")
 
 # for the syntax check at read time; names are resolved when equations are built
 _ANY_REFERENCE = {kind: (lambda name: sympy.Symbol(name)) for kind in "efqp"}
+
+
+_SOURCES = ("Se", "Sf")
+
+
+def text_lines(text: str, source: str | None = None, what: str = "text") -> list[str]:
+    """The lines of `text`, split as the TOML parser counts them, after checking its size.
+
+    Lines end at ``"\\n"`` (a ``"\\r"`` before it is dropped) and nowhere else: unlike
+    `str.splitlines`, a U+2028 or a form feed inside a comment does not start a new line, so
+    the line numbers in messages are those an editor and the TOML parser show.
+
+    Parameters
+    ----------
+    text : str
+    source : str, optional
+        The file name, for messages.
+    what : str, optional
+        What the text is, for messages.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    TypeError
+        If `text` is not a str.
+    ParseError
+        If the text is longer than `bondsim.config.MAX_FILE_BYTES` characters or a line
+        longer than `bondsim.config.MAX_LINE_LENGTH`; checked before anything is parsed.
+
+    Examples
+    --------
+    >>> text_lines("a # x\\u2028y\\r\\nb")
+    ['a # x\u2028y', 'b']
+    >>> text_lines(None)
+    Traceback (most recent call last):
+    ...
+    TypeError: text must be a str, got NoneType
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"{what} must be a str, got {type(text).__name__}")
+    if len(text) > config.MAX_FILE_BYTES:
+        raise ParseError(f"the {what} has {len(text)} characters, more than the limit of "
+                         f"{config.MAX_FILE_BYTES} (bondsim.config.MAX_FILE_BYTES)",
+                         source=source)
+    lines = text.split("\n")
+    for number, line in enumerate(lines, start=1):
+        if len(line) > config.MAX_LINE_LENGTH:
+            raise ParseError(f"the line has {len(line)} characters, more than the limit of "
+                             f"{config.MAX_LINE_LENGTH} (bondsim.config.MAX_LINE_LENGTH)",
+                             line=number, source=source)
+    return [line[:-1] if line.endswith("\r") else line for line in lines]
 
 
 def _split_pairs(text: str) -> list[tuple[str, int]]:
@@ -63,13 +118,16 @@ class _Reader:
         self.source = source
         self.number = 0
         self.line = ""
+        #: the line of each ``param``, ``input`` and ``output`` statement, by word and name
+        self.named: dict[tuple[str, str], int] = {}
 
     def error(self, message: str, column: int | None = None) -> ParseError:
         return ParseError(f"{message}  [{self.line.strip()}]", line=self.number, column=column,
                           source=self.source)
 
     def read(self, text: str) -> BondGraph:
-        for self.number, raw in enumerate(text.splitlines(), start=1):
+        for self.number, raw in enumerate(text_lines(text, self.source, "bond-list text"),
+                                          start=1):
             self.line = raw
             content = raw.split("#", 1)[0].rstrip()
             if not content.strip():
@@ -88,7 +146,15 @@ class _Reader:
     def _statement(self, content: str, offset: int) -> None:
         named = _NAMED.fullmatch(content)
         if named:
-            value = named["value"]
+            value, word, name = named["value"], named["word"], named["name"]
+            if name == "t":
+                raise self.error(f"{word} t: 't' is time; give the {word} another name",
+                                 offset + named.start("name") + 1)
+            earlier = self.named.get((word, name))
+            if earlier is not None:
+                raise self.error(f"duplicate '{word} {name}' (first on line {earlier}); keep "
+                                 "one of them", offset + 1)
+            self.named[(word, name)] = self.number
             if value is not None:
                 self._check_syntax(value, offset + named.start("value"))
             if named["word"] == "param":
@@ -142,6 +208,9 @@ class _Reader:
             return (existing, port), column
         if kind is None:
             raise self.error(f"unknown element {name!r}; declare it as KIND:{name}", column + 1)
+        if name == "t" and kind in _SOURCES:
+            raise self.error(f"{kind}:t would be an input named 't', which is time; give the "
+                             "source another name", column + 1)
         element = self.graph.add(KINDS[kind](name))
         element.line = self.number
         return (element, port), column
@@ -205,8 +274,24 @@ class _Reader:
 def parse_bond_graph(text: str, graph: BondGraph, source: str | None = None) -> BondGraph:
     """Read `text` (the bond-list syntax) into `graph` and return it.
 
+    Parameters
+    ----------
+    text : str
+        The bond-list text; its size and line lengths are checked first (see `text_lines`).
+    graph : BondGraph
+        The graph to add to (usually a new one).
+    source : str, optional
+        The file name, for messages.
+
+    Returns
+    -------
+    BondGraph
+        `graph`.
+
     Raises
     ------
+    TypeError
+        If `text` is not a str.
     ParseError
         With the line (and column where known) of the statement at fault.
 
@@ -217,4 +302,6 @@ def parse_bond_graph(text: str, graph: BondGraph, source: str | None = None) -> 
     >>> bg.elements["R1"].value
     '10'
     """
+    if not isinstance(text, str):
+        raise TypeError(f"a bond graph's text must be a str, got {type(text).__name__}")
     return _Reader(graph, source).read(text)

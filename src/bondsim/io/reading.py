@@ -4,30 +4,45 @@ TOML is decoded by the standard library's `tomllib`; every value is then checked
 format, and the model is derived once, so that a mistake anywhere is reported as a
 `ParseError` naming the file, the line and the column, and what was expected. `tomllib` does
 not say where values are, so `_Locator` finds the line of every key by a light scan of the
-text; errors inside the embedded bond-list text are shifted by the line where it starts.
+text; errors inside the embedded bond-list or equation text are shifted by the line where it
+starts. Lines are counted as `tomllib` counts them: at ``"\\n"`` only.
+
+Before anything is parsed, a file's size and line lengths are checked against
+`bondsim.config.MAX_FILE_BYTES` and `bondsim.config.MAX_LINE_LENGTH`, and a path that is not a
+regular file (a device, a pipe) is refused.
 """
 
 from __future__ import annotations
 
+import functools
+import math
 import re
+import stat
 import tomllib
 from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from .. import config
 from ..bondgraph.elements import KINDS, Sensor
 from ..bondgraph.graph import BondGraph
-from ..core.errors import BondsimError, ModelError, ParseError
-from .model import SIMULATION_KEYS, Model
+from ..bondgraph.text import text_lines
+from ..core.errors import BondsimError, MissingDependency, ModelError, ParseError, optional_import
+from .model import SIMULATION_KEYS, Model, check_setting
 
-__all__ = ["load", "loads", "FORMAT_VERSION"]
+__all__ = ["load", "loads", "read_text", "FORMAT_VERSION", "unit_registry"]
 
 #: the model-file format this version reads and writes
 FORMAT_VERSION = 1
 
 _TOP_KEYS = ("format", "name", "description", "bondgraph", "elements", "bonds", "extra_inputs",
+             "equations", "components", "connections",
              "parameters", "initial", "inputs", "outputs", "units", "simulation")
-_TABLES = ("parameters", "initial", "inputs", "outputs", "units", "simulation")
+_TABLES = ("parameters", "initial", "inputs", "outputs", "units", "simulation", "equations")
+#: the top-level keys of each kind of model; a file has those of exactly one
+_FORMS = {"bondgraph": ("bondgraph",), "tables": ("elements", "bonds", "extra_inputs"),
+          "equations": ("equations",), "components": ("components", "connections")}
+_EQUATION_KEYS = ("lines", "variables", "inputs", "states", "state_select")
 _QUANTITY_KEYS = ("value", "unit")
 _HEADER = re.compile(r"\s*(\[\[?)\s*([^\]]+?)\s*\]\]?\s*(#.*)?$")
 _KEY = re.compile(r"""\s*((?:[A-Za-z0-9_-]+|"[^"]*"|'[^']*')(?:\s*\.\s*(?:[A-Za-z0-9_-]+|"[^"]*"|'[^']*'))*)\s*=\s*""")  # noqa: E501
@@ -35,7 +50,35 @@ _AT = re.compile(r"\s*\((?:at line (\d+), column (\d+)|at end of document)\)$")
 _LABEL = re.compile(rf"\b({'|'.join(map(re.escape, KINDS))}):([A-Za-z_]\w*)")
 _BOND_MESSAGE = re.compile(r"\bbond (\d+) \(")
 _BOND_LINE = re.compile(r"([\w:.]+)\s*(?:\|->|->\||->)\s*([\w:.]+)")
+_EQUATION_LINE = re.compile(r"\bline (\d+)\b")
 _NUMBER = (int, float)
+
+
+@functools.cache
+def unit_registry() -> Any:
+    """The one `pint.UnitRegistry` of the process, made when a unit is first checked.
+
+    Building a registry takes about a second, so every unit annotation of every file shares
+    this one.
+
+    Returns
+    -------
+    pint.UnitRegistry
+
+    Raises
+    ------
+    MissingDependency
+        When pint (the ``units`` extra) is not installed.
+
+    Examples
+    --------
+    >>> unit_registry() is unit_registry()
+    True
+    >>> str(unit_registry().parse_units("N/m"))
+    'newton / meter'
+    """
+    pint = optional_import("pint", "units", "unit annotations")
+    return pint.UnitRegistry()
 
 
 class _Locator:
@@ -45,8 +88,8 @@ class _Locator:
     tables: ``("bonds", 2)`` is the third ``[[bonds]]``; ``(path, None)`` is the header line.
     """
 
-    def __init__(self, text: str):
-        self.lines = text.splitlines()
+    def __init__(self, text: str, source: str | None = None):
+        self.lines = text_lines(text, source, "model file")
         self.where: dict[tuple[tuple, str | None], tuple[int, int]] = {}
         counts: dict[str, int] = {}
         path: tuple = ()
@@ -80,15 +123,75 @@ class _Locator:
     def at(self, path: tuple, key: str | None = None) -> tuple[int | None, int | None]:
         return self.where.get((path, key), self.where.get((path, None), (None, None)))
 
+    def items(self, path: tuple, key: str) -> list[tuple[int, int]]:
+        """Line and column of each top-level item of the array that is the value of `key`
+        (strings and inner arrays; numbers are not located)."""
+        line, column = self.where.get((path, key), (None, None))
+        if line is None:
+            return []
+        found: list[tuple[int, int]] = []
+        depth = 0
+        row, col = line - 1, column - 1
+        while row < len(self.lines):
+            text = self.lines[row]
+            while col < len(text):
+                char = text[col]
+                if char == "#":
+                    break
+                if char in "\"'":
+                    if depth == 1:
+                        found.append((row + 1, col + 1))
+                    row, col = self._skip_string(row, col)
+                    text = self.lines[row] if row < len(self.lines) else ""
+                    continue
+                if char == "[":
+                    depth += 1
+                    if depth == 2:
+                        found.append((row + 1, col + 1))
+                elif char == "]":
+                    depth -= 1
+                    if depth <= 0:
+                        return found
+                elif depth == 0 and not char.isspace():
+                    return found  # not an array
+                col += 1
+            row, col = row + 1, 0
+        return found
+
+    def _skip_string(self, row: int, col: int) -> tuple[int, int]:
+        """The position just past the string that starts at (row, col)."""
+        text = self.lines[row]
+        quote = text[col]
+        triple = text.startswith(quote * 3, col)
+        delimiter = quote * 3 if triple else quote
+        col += len(delimiter)
+        while row < len(self.lines):
+            text = self.lines[row]
+            while col < len(text):
+                if quote == '"' and text[col] == "\\":
+                    col += 2
+                    continue
+                if text.startswith(delimiter, col):
+                    return row, col + len(delimiter)
+                col += 1
+            if not triple:
+                return row, col
+            row, col = row + 1, 0
+        return row, 0
+
 
 class _Reader:
     def __init__(self, text: str, source: str | None):
         self.text = text
         self.source = source
-        self.locator = _Locator(text)
-        #: file line of bond-list line 1, minus one; 0 for the tables form
+        self.locator = _Locator(text, source)
+        #: file line of bond-list (or equation) line 1, minus one; 0 for the tables form
         self.offset = 0
         self.bond_lines: list[int | None] = []
+        #: the file line of each equation, by its number in the equation model
+        self.equation_lines: dict[int, int] = {}
+        #: the file line of each component, by name
+        self.component_lines: dict[str, int] = {}
 
     # -- errors ---------------------------------------------------------------------------
     def error(self, message: str, path: tuple = (), key: str | None = None,
@@ -96,11 +199,19 @@ class _Reader:
         line, where = self.locator.at(path, key)
         return ParseError(message, line=line, column=column or where, source=self.source)
 
-    def shifted(self, error: BondsimError, graph: BondGraph) -> ParseError:
-        """`error` from the graph or its derivation, with its line in the file."""
+    def shifted(self, error: BondsimError, model: Model) -> ParseError:
+        """`error` from the model or its derivation, with its line in the file."""
         message = getattr(error, "message", None) or str(error)
         line = getattr(error, "line", None)
         column = getattr(error, "column", None)
+        if model.kind == "equations":
+            return self.equation_error(message, line)
+        if model.kind == "components":
+            for name, where in self.component_lines.items():
+                if re.search(rf"\b{re.escape(name)}(\b|_)", message):
+                    return ParseError(message, line=where, source=self.source)
+            return ParseError(message, source=self.source)
+        graph = model.graph
         if line is not None:
             return ParseError(message, line=line + self.offset, column=column,
                               source=self.source)
@@ -117,12 +228,28 @@ class _Reader:
                               source=self.source)
         return ParseError(message, source=self.source)
 
+    def equation_error(self, message: str, line: int | None) -> ParseError:
+        """An error of the equation model, its equation numbers turned into file lines."""
+        def in_file(match: re.Match) -> str:
+            number = self.equation_lines.get(int(match[1]))
+            return f"line {number}" if number else match[0]
+
+        text = _EQUATION_LINE.sub(in_file, message)
+        if line is None:
+            first = _EQUATION_LINE.search(message)
+            line = int(first[1]) if first else None
+        return ParseError(text, line=self.equation_lines.get(line) if line else None,
+                          source=self.source)
+
     # -- values ---------------------------------------------------------------------------
     def check_table(self, data: dict, path: tuple, allowed: tuple[str, ...], what: str) -> None:
         for key in data:
             if key not in allowed:
+                hint = ""
+                if key == "connections" and path and path[0] == "components":
+                    hint = " (write connections = [...] before the first [[components]])"
                 raise self.error(f"unknown key {key!r} in {what}; expected one of "
-                                 f"{', '.join(allowed)}", path, key)
+                                 f"{', '.join(allowed)}{hint}", path, key)
 
     def quantity(self, table: str, key: str, value: Any, kinds: tuple[type, ...],
                  expected: str, units: dict[str, str]) -> Any:
@@ -140,6 +267,9 @@ class _Reader:
             value = value["value"]
         if isinstance(value, bool) or not isinstance(value, kinds):
             raise self.error(f"[{table}] {key} = {value!r}: expected {expected}", (table,), key)
+        if isinstance(value, float) and not math.isfinite(value):
+            raise self.error(f"[{table}] {key} = {value!r}: expected a finite number",
+                             (table,), key)
         return value
 
     def unit(self, table: str, key: str, unit: Any) -> str:
@@ -147,22 +277,46 @@ class _Reader:
             raise self.error(f"[{table}] {key}: a unit is a text such as \"N/m\", got {unit!r}",
                              (table,), key)
         try:
-            import pint
-        except ImportError:  # units stay text; pint only checks them when it is installed
+            registry = unit_registry()
+        except MissingDependency:  # units stay text; pint only checks them when it is there
             return unit
         try:
-            pint.UnitRegistry().parse_units(unit)
+            registry.parse_units(unit)
         except Exception as error:  # pint raises several kinds for a bad unit
             raise self.error(f"[{table}] {key}: unknown unit {unit!r} ({error})",
                              (table,), key) from None
         return unit
 
+    def names(self, table: dict, path: tuple, key: str) -> list[str]:
+        value = table.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise self.error(f"[{path[0]}] {key} must be a list of names, e.g. [\"F\"]",
+                             path, key)
+        return value
+
     # -- the model --------------------------------------------------------------------------
-    def read(self, validate: bool) -> Model:
+    def decode(self) -> dict:
         try:
-            data = tomllib.loads(self.text)
+            return tomllib.loads(self.text)
         except tomllib.TOMLDecodeError as error:
             raise _decode_error(error, self.source) from None
+        except RecursionError:
+            raise ParseError("not valid TOML: arrays or tables nested too deeply to read",
+                             source=self.source) from None
+
+    def form(self, data: dict) -> str:
+        found = [form for form, keys in _FORMS.items() if any(key in data for key in keys)]
+        if len(found) != 1:
+            raise self.error(
+                "expected one model: a bond graph as text (bondgraph = \"\"\"...\"\"\") or as "
+                "tables ([[elements]] and [[bonds]]), equations ([equations] lines = [...]) or "
+                "components ([[components]] and connections = [...]); "
+                + (f"found {' and '.join(found)}" if found else "found none"),
+                (), next((k for f in found[1:] for k in _FORMS[f] if k in data), None))
+        return found[0]
+
+    def read(self, validate: bool) -> Model:
+        data = self.decode()
         self.check_table(data, (), _TOP_KEYS, "the model file")
         version = data.get("format", FORMAT_VERSION)
         if version != FORMAT_VERSION:
@@ -175,10 +329,17 @@ class _Reader:
             if key in data and not isinstance(data[key], dict):
                 raise self.error(f"{key} must be a table: [{key}]", (), key)
         name = data.get("name") or (Path(self.source).stem if self.source else None)
-        graph, text = self.graph(data, name)
+        form = self.form(data)
         units: dict[str, str] = {}
-        model = Model(graph, name=data.get("name"), description=data.get("description", ""),
-                      text=text, source=self.source, units=units)
+        common = {"name": data.get("name"), "description": data.get("description", ""),
+                  "source": self.source, "units": units}
+        if form in ("bondgraph", "tables"):
+            graph, text = self.graph(data, name)
+            model = Model(graph, text=text, **common)
+        elif form == "equations":
+            model = Model(equations=self.equation_model(data["equations"], name), **common)
+        else:
+            model = Model(components=self.component_model(data, name), **common)
         model.parameters = {
             key: self.quantity("parameters", key, value, (*_NUMBER, str),
                                "a number or an expression text", units)
@@ -212,31 +373,27 @@ class _Reader:
             self.validate(model)
         return model
 
+    # -- bond graphs ------------------------------------------------------------------------
     def graph(self, data: dict, name: str | None) -> tuple[BondGraph, str | None]:
-        has_text = "bondgraph" in data
-        has_tables = "elements" in data or "bonds" in data
-        if has_text == has_tables:
-            raise self.error("expected the bond graph either as text (bondgraph = \"\"\"...\"\"\") "
-                             "or as tables ([[elements]] and [[bonds]]), " +
-                             ("not both" if has_text else "found neither"))
-        if has_text:
+        if "bondgraph" in data:
             text = data["bondgraph"]
             if not isinstance(text, str):
                 raise self.error("bondgraph must be a text in the bond-list syntax", (),
                                  "bondgraph")
-            if "extra_inputs" in data:
-                raise self.error("extra_inputs belongs to the tables form; in the text write "
-                                 "'input NAME'", (), "extra_inputs")
             return self.text_graph(text, name), text
         return self.table_graph(data, name), None
+
+    def start_of(self, key: str, path: tuple = ()) -> int:
+        """The file line before line 1 of the multi-line string that is the value of `key`."""
+        line, column = self.locator.at(path, key)
+        start = self.locator.lines[line - 1][column - 1:] if line else ""
+        # TOML drops a newline right after the opening quotes: text line 1 is the next line
+        return line if start in ('"""', "'''") else (line or 1) - 1
 
     def text_graph(self, text: str, name: str | None) -> BondGraph:
         from ..bondgraph.text import parse_bond_graph
 
-        line, column = self.locator.at((), "bondgraph")
-        start = self.locator.lines[line - 1][column - 1:] if line else ""
-        # TOML drops a newline right after the opening quotes: text line 1 is the next line
-        self.offset = line if start in ('"""', "'''") else (line or 1) - 1
+        self.offset = self.start_of("bondgraph")
         graph = BondGraph(name=name)
         try:
             parse_bond_graph(text, graph)
@@ -244,16 +401,14 @@ class _Reader:
             raise ParseError(error.message, line=(error.line or 1) + self.offset,
                              column=error.column, source=self.source) from None
         except ModelError as error:
-            raise self.shifted(error, graph) from None
+            raise self.shifted(error, Model(graph)) from None
         graph.source = self.source
-        number = 0
-        for index, raw in enumerate(text.splitlines(), start=1):
+        for index, raw in enumerate(text_lines(text, self.source), start=1):
             bond = _BOND_LINE.search(raw.split("#", 1)[0])
             if bond is None:
                 continue
             ends = [graph.elements.get(end.split(":")[-1].split(".")[0]) for end in bond.groups()]
             if not any(isinstance(end, Sensor) for end in ends):
-                number += 1
                 self.bond_lines.append(index + self.offset)
         return graph
 
@@ -315,28 +470,111 @@ class _Reader:
         graph.source = self.source
         return graph
 
-    def simulation(self, settings: dict) -> dict:
-        self.check_table(settings, ("simulation",), tuple(SIMULATION_KEYS), "[simulation]")
-        for key, value in settings.items():
-            if key == "method":
-                from ..simulate.run import METHODS
 
-                if value not in METHODS:
-                    raise self.error(f"[simulation] method = {value!r}: expected one of "
-                                     f"{', '.join(METHODS)}", ("simulation",), key)
-            elif key == "points":
-                if isinstance(value, bool) or not isinstance(value, int) or value < 2:
-                    raise self.error(f"[simulation] points = {value!r}: expected an integer "
-                                     ">= 2", ("simulation",), key)
-            elif isinstance(value, bool) or not isinstance(value, _NUMBER):
-                raise self.error(f"[simulation] {key} = {value!r}: expected a number",
-                                 ("simulation",), key)
-            elif key in ("rtol", "atol", "max_step") and not value > 0:
-                raise self.error(f"[simulation] {key} = {value!r}: expected a positive number",
-                                 ("simulation",), key)
-        if settings.get("t_end", 1.0) <= settings.get("t_start", 0.0):
-            raise self.error("[simulation] t_end must be later than t_start", ("simulation",),
-                             "t_end")
+    # -- equation models ----------------------------------------------------------------------
+    def equation_model(self, table: dict, name: str | None) -> Any:
+        from ..components import EquationModel
+
+        path = ("equations",)
+        self.check_table(table, path, _EQUATION_KEYS, "[equations]")
+        lines = table.get("lines")
+        if isinstance(lines, str):
+            offset = self.start_of("lines", path)
+            count = len(text_lines(lines, self.source))
+            self.equation_lines = {k: k + offset for k in range(1, count + 1)}
+        elif isinstance(lines, list) and lines and all(isinstance(x, str) for x in lines):
+            where = self.locator.items(path, "lines")
+            fallback = self.locator.at(path, "lines")[0]
+            self.equation_lines = {k: (where[k - 1][0] if k <= len(where) else fallback)
+                                   for k in range(1, len(lines) + 1)}
+        else:
+            raise self.error("[equations] lines must be a list of equations, e.g. lines = "
+                             "[\"m*der(v) = F - k*x\", \"der(x) = v\"], or one multi-line "
+                             "text", path, "lines" if "lines" in table else None)
+        select = table.get("state_select", {})
+        if not isinstance(select, dict) or not all(isinstance(v, str) for v in select.values()):
+            raise self.error("[equations] state_select must be a table of state = \"avoid\", "
+                             "\"prefer\" or \"always\"", path, "state_select")
+        states = self.names(table, path, "states") if "states" in table else None
+        try:
+            return EquationModel(lines, variables=self.names(table, path, "variables"),
+                                 inputs=self.names(table, path, "inputs"), states=states,
+                                 state_select=select, name=name)
+        except ParseError as error:
+            raise self.equation_error(error.message, error.line) from None
+        except ModelError as error:
+            message = str(error)
+            key = next((k for k in ("state_select", "states", "variables", "inputs")
+                        if k.replace("_", "") in message.replace("_", "")), None)
+            if key is not None and key in table:
+                raise self.error(f"[equations] {message}", path, key) from None
+            raise self.equation_error(message, None) from None
+
+    # -- component models ---------------------------------------------------------------------
+    def component_model(self, data: dict, name: str | None) -> Any:
+        from .component_types import component_class
+        from .model import component_model_class
+
+        entries, connections = data.get("components", []), data.get("connections", [])
+        if not isinstance(entries, list) or not all(isinstance(v, dict) for v in entries):
+            raise self.error("components must be an array of tables: [[components]]", (),
+                             "components")
+        pairs_ok = isinstance(connections, list) and all(
+            isinstance(p, list) and len(p) == 2 and all(isinstance(e, str) for e in p)
+            for p in connections)
+        if not pairs_ok:
+            raise self.error("connections must be a list of port pairs, e.g. connections = "
+                             "[[\"R1.p\", \"C1.p\"]]", (), "connections")
+        if name is not None and not name.isidentifier():
+            name = re.sub(r"\W", "_", name)
+            name = name if name.isidentifier() else f"model_{name}"
+        model = component_model_class()(name or "model")
+        for index, entry in enumerate(entries):
+            path = ("components", index)
+            for key in ("type", "name"):
+                if not isinstance(entry.get(key), str):
+                    raise self.error(f"[[components]] number {index + 1}: expected {key} = "
+                                     "\"...\"", path, key)
+            kind, label = entry["type"], entry["name"]
+            values = {k: v for k, v in entry.items() if k not in ("type", "name")}
+            for key, value in values.items():
+                if isinstance(value, bool) or not isinstance(value, (*_NUMBER, str)):
+                    raise self.error(f"{kind} {label}: {key} = {value!r}: expected a number or "
+                                     "an expression text", path, key)
+                if isinstance(value, float) and not math.isfinite(value):
+                    raise self.error(f"{kind} {label}: {key} = {value!r}: expected a finite "
+                                     "number", path, key)
+            try:
+                model.add(component_class(kind)(label, **values))
+            except ModelError as error:
+                raise self.error(f"[[components]] {label}: {error}", path,
+                                 "type" if "type" in str(error) else None) from None
+            except TypeError as error:  # a composite model's own keyword arguments
+                raise self.error(f"[[components]] {label}: {kind} {error}", path) from None
+            self.component_lines[label] = self.locator.at(path)[0]
+        where = self.locator.items((), "connections")
+        for index, (a, b) in enumerate(connections):
+            try:
+                model.connect(a, b)
+            except ModelError as error:
+                line, column = where[index] if index < len(where) else self.locator.at(
+                    (), "connections")
+                raise ParseError(f"connections: [{a!r}, {b!r}]: {error}", line=line,
+                                 column=column, source=self.source) from None
+        return model
+
+    # -- settings -----------------------------------------------------------------------------
+    def simulation(self, settings: dict) -> dict:
+        path = ("simulation",)
+        self.check_table(settings, path, tuple(SIMULATION_KEYS), "[simulation]")
+        for key, value in settings.items():
+            problem = check_setting(key, value)
+            if problem:
+                raise self.error(f"[simulation] {problem}", path, key)
+        start = settings.get("t_start", SIMULATION_KEYS["t_start"])
+        if not settings.get("t_end", SIMULATION_KEYS["t_end"]) > start:
+            raise self.error("[simulation] t_end must be later than t_start", path,
+                             "t_end" if "t_end" in settings else "t_start")
         return dict(settings)
 
     def signal(self, key: str, text: str) -> None:
@@ -368,13 +606,13 @@ class _Reader:
                              source=self.source) from None
 
     def validate(self, model: Model) -> None:
-        """Derive the model once; check that every name the tables use exists."""
-        graph = model.graph
+        """Derive the model once; check every name the tables use, and the output size."""
         try:
-            graph.assign_causality()
-            system = graph.state_equations(outputs=model.outputs or None)
+            if model.kind == "graph":
+                model.graph.assign_causality()
+            system = model.derived()
         except BondsimError as error:
-            raise self.shifted(error, graph) from None
+            raise self.shifted(error, model) from None
         names = {s.name for s in system.params}
         for key in model.parameters:
             if key not in names:
@@ -385,8 +623,9 @@ class _Reader:
         dependent = {s.name for s in system.dependent}
         for key in model.initial:
             if key in dependent:
-                raise self.error(f"[initial] {key}: that storage is in derivative causality; "
-                                 "its value follows from the other states", ("initial",), key)
+                raise self.error(f"[initial] {key}: that state is constrained (a storage in "
+                                 "derivative causality); its value follows from the other "
+                                 "states", ("initial",), key)
             if key not in states:
                 raise self.error(f"[initial] {key}: no state {key!r}; the states are "
                                  f"{', '.join(states) or 'none'}", ("initial",), key)
@@ -395,7 +634,8 @@ class _Reader:
             if key not in inputs:
                 raise self.error(f"[inputs] {key}: no input {key!r}; the inputs are "
                                  f"{', '.join(inputs) or 'none'}", ("inputs",), key)
-        known = names | set(states) | dependent | set(inputs) | {"t"}
+        algebraic = {s.name for s in system.algebraic}
+        known = names | set(states) | dependent | set(inputs) | algebraic | {"t"}
         known |= {s.name for s in system.outputs}
         for key in model.units:
             if key not in known:
@@ -405,6 +645,13 @@ class _Reader:
                     if self.locator.at((t,), key) != (None, None))
                 raise self.error(f"[{table}] {key}: a unit for a name the model does not have",
                                  (table,), key)
+        columns = 1 + len(states) + len(inputs) + len(system.outputs) + len(algebraic)
+        points = model.setting("points")
+        if points * columns > config.MAX_OUTPUT_POINTS:
+            raise self.error(f"[simulation] points = {points}: {points} points x {columns} "
+                             f"variables = {points * columns} values, more than the limit of "
+                             f"{config.MAX_OUTPUT_POINTS} (bondsim.config.MAX_OUTPUT_POINTS)",
+                             ("simulation",), "points")
 
 
 def _decode_error(error: tomllib.TOMLDecodeError, source: str | None) -> ParseError:
@@ -417,6 +664,61 @@ def _decode_error(error: tomllib.TOMLDecodeError, source: str | None) -> ParseEr
             line, column = int(at[1]), int(at[2])
     return ParseError(f"not valid TOML: {message}; see docs/model-format.md", line=line,
                       column=column, source=source)
+
+
+def read_text(path: str | PathLike) -> str:
+    """The text of a model file, after checking that it is a regular file of bounded size
+    and UTF-8 text.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    TypeError
+        If `path` is not a str or path-like.
+    ParseError
+        For a device, pipe or directory, a file larger than `bondsim.config.MAX_FILE_BYTES`,
+        or bytes that are not UTF-8 (naming their line and column).
+    OSError
+        When the file does not exist or cannot be read.
+
+    Examples
+    --------
+    >>> read_text("/dev/null")
+    Traceback (most recent call last):
+    ...
+    bondsim.core.errors.ParseError: /dev/null: not a regular file (a device, a pipe or a \
+directory); give the path of a model file
+    """
+    if not isinstance(path, (str, PathLike)):
+        raise TypeError(f"path must be a str or path-like, got {type(path).__name__}")
+    name = str(path)
+    info = Path(path).stat()
+    if not stat.S_ISREG(info.st_mode):
+        raise ParseError("not a regular file (a device, a pipe or a directory); give the path "
+                         "of a model file", source=name)
+    limit = config.MAX_FILE_BYTES
+    if info.st_size > limit:
+        raise ParseError(f"the file has {info.st_size} bytes, more than the limit of {limit} "
+                         "(bondsim.config.MAX_FILE_BYTES)", source=name)
+    with open(path, "rb") as handle:
+        data = handle.read(limit + 1)  # the size may have grown since stat
+    if len(data) > limit:
+        raise ParseError(f"the file has more than {limit} bytes, the limit "
+                         "(bondsim.config.MAX_FILE_BYTES)", source=name)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
+        raise ParseError(f"not UTF-8 text (byte 0x{data[error.start]:02x}); save the file "
+                         "as UTF-8", line=line, column=column, source=name) from None
 
 
 def loads(text: str, source: str | None = None, validate: bool = True) -> Model:
@@ -436,6 +738,8 @@ def loads(text: str, source: str | None = None, validate: bool = True) -> Model:
 
     Raises
     ------
+    TypeError
+        If `text` is not a str.
     ParseError
         With the file, line and column and what was expected.
 
@@ -455,7 +759,20 @@ def loads(text: str, source: str | None = None, validate: bool = True) -> Model:
     Traceback (most recent call last):
     ...
     bondsim.core.errors.ParseError: broken.toml, line 4, column 5: expected 'key = expression', ...
+
+    An equation model:
+
+    >>> decay = loads('''
+    ... [equations]
+    ... lines = ["der(x) = -x/tau"]
+    ... [parameters]
+    ... tau = 2.0
+    ... ''')
+    >>> decay.kind, decay.system().f
+    ('equations', Matrix([[-x/tau]]))
     """
+    if not isinstance(text, str):
+        raise TypeError(f"a model file's text must be a str, got {type(text).__name__}")
     return _Reader(text, source).read(validate)
 
 
@@ -474,8 +791,11 @@ def load(path: str | PathLike, validate: bool = True) -> Model:
 
     Raises
     ------
+    TypeError
+        If `path` is not a str or path-like.
     ParseError
-        Naming the file, line and column, and what was expected.
+        Naming the file, line and column, and what was expected; also for a file that is not
+        a regular file, too large, or not UTF-8 (see `read_text`).
     OSError
         When the file cannot be read.
 
@@ -487,8 +807,8 @@ def load(path: str | PathLike, validate: bool = True) -> Model:
     >>> load(path).system().states
     [q_C]
     """
+    text = read_text(path)
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
     if path.suffix.lower() == ".toml":
         return loads(text, source=str(path), validate=validate)
     reader = _Reader("", str(path))
