@@ -14,9 +14,10 @@ from typing import Any
 
 import sympy
 
+from ..bondgraph.text import text_lines
 from ..core.equations import Equation, EquationSet
 from ..core.errors import ModelError, ParseError
-from ..core.expressions import parse_expression
+from ..core.expressions import as_expression, parse_expression
 from ..core.structure import Differentiation, assemble, reduce, reduce_structure
 from ..core.symbols import derivative_symbol, t
 from ..core.system import System
@@ -46,6 +47,12 @@ class Sorting:
     order : int
         The true model order (states of the reduced System).
     system : System
+
+    Examples
+    --------
+    >>> sorting = EquationModel("der(x) = -a*x + y\\ny = 2*x", variables=["y"]).sorting()
+    >>> sorting.assignments[0], sorting.order
+    (('y = 2*x', 'y', ''), 1)
     """
 
     assignments: tuple[tuple[str, str, str], ...]
@@ -90,7 +97,31 @@ def _names(symbols) -> str:
 def sort_equations(eqset: EquationSet, name: str | None = None,
                    text: Callable[[Equation], str] = str) -> Sorting:
     """Sort `eqset` with the shared engine and report it (`EquationModel.sorting`,
-    `Model.sorting`); `text` renders an equation for the report."""
+    `ComponentModel.sorting`).
+
+    Parameters
+    ----------
+    eqset : EquationSet
+    name : str, optional
+        The name of the System.
+    text : callable, optional
+        Renders an equation for the report.
+
+    Returns
+    -------
+    Sorting
+
+    Raises
+    ------
+    StructureError
+        When the equations are structurally singular.
+
+    Examples
+    --------
+    >>> eqset = EquationModel("der(x) = -x").equation_set()
+    >>> sort_equations(eqset).assignments
+    (('dx/dt = -x', 'dx/dt', ''),)
+    """
     rounds: list[Differentiation] = []
     reduced, structure, dependent = reduce_structure(eqset, rounds=rounds)
     assignments, loops = [], []
@@ -131,6 +162,17 @@ class EquationModel:
         eliminates. The velocity state of ``der(der(x))`` follows the choice for ``x``.
     name : str, optional
 
+    Raises
+    ------
+    TypeError
+        If `equations` is not a str or a sequence of str.
+    ParseError
+        For an equation that cannot be read, says nothing (``0 = 0``) or takes ``der(t)``,
+        with its line.
+    ModelError
+        For a name declared twice, a variable, input or state named ``t`` (time), or an
+        unknown parameter or state in `params`, `states` or `state_select`.
+
     Notes
     -----
     ``der(der(x))`` is the acceleration of ``x``: the velocity becomes the state ``x_dot``
@@ -165,7 +207,29 @@ class EquationModel:
                  outputs: Mapping[str, Any] | None = None, states: Sequence[str] | None = None,
                  state_select: Mapping[str, str] | None = None, name: str | None = None):
         self.name = name
-        lines = equations.splitlines() if isinstance(equations, str) else list(equations)
+        if isinstance(equations, str):
+            lines = text_lines(equations, what="equation text")
+        elif isinstance(equations, Sequence) and all(isinstance(x, str) for x in equations):
+            lines = list(equations)
+        else:
+            raise TypeError("equations must be a str (one equation a line) or a sequence of "
+                            f"str, got {type(equations).__name__}")
+        #: the equations as given (a text or its lines), for writing the model back
+        self.lines: str | tuple[str, ...] = (equations if isinstance(equations, str)
+                                             else tuple(equations))
+        #: the `states` and `state_select` arguments as given
+        self.state_order = None if states is None else tuple(states)
+        self.selection = dict(state_select or {})
+        seen: dict[str, str] = {}
+        for role, names in (("variable", variables), ("input", inputs)):
+            if isinstance(names, str) or not all(isinstance(x, str) for x in names):
+                raise TypeError(f"{role}s must be a sequence of names (str), got {names!r}")
+            for x in names:
+                if x == "t":
+                    raise ModelError(f"{role} 't': 't' is time; give the {role} another name")
+                if x in seen:
+                    raise ModelError(f"{x!r} is declared twice: as {seen[x]} and as {role}")
+                seen[x] = role
         self._texts: list[tuple[int, str]] = []
         for number, raw in enumerate(lines, start=1):
             text = raw.split("#", 1)[0].strip()
@@ -185,6 +249,9 @@ class EquationModel:
         declared = {s.name for s in [*self.variables, *self.inputs]}
 
         def der(name: str) -> sympy.Expr:
+            if name == "t":
+                raise KeyError("der(t): 't' is time, whose derivative is 1; write 1 or name "
+                               "the state otherwise")
             if name in declared:
                 raise KeyError(f"der({name}): {name} is declared as a variable or input, "
                                "not a state")
@@ -203,6 +270,9 @@ class EquationModel:
                             for side in sides)
             except ParseError as error:
                 raise ParseError(f"{error.message} in {text!r}", line=number) from None
+            if lhs - rhs == 0:  # identical sides cancel without expanding
+                raise ParseError(f"the equation {text!r} says nothing (its sides are equal); "
+                                 "remove it or write what it should say", line=number)
             self.equations.append(Equation(lhs, rhs, f"line {number}: {text}"))
         for x, number in velocities.items():
             self.equations.append(Equation(der(x), sympy.Symbol(f"{x}_dot"),
@@ -243,10 +313,25 @@ class EquationModel:
         known = {s.name: s for s in [*self.states, *self.variables, *self.inputs,
                                      *self.params, t]}
         self.outputs = {sympy.Symbol(k): parse_expression(v, known) if isinstance(v, str)
-                        else sympy.sympify(v) for k, v in (outputs or {}).items()}
+                        else as_expression(v) for k, v in (outputs or {}).items()}
+
+    def __repr__(self) -> str:
+        name = f" {self.name}" if self.name else ""
+        return (f"<EquationModel{name}: {len(self.equations)} equations, "
+                f"{len(self.states)} states>")
 
     def equation_set(self) -> EquationSet:
-        """The flat equation set handed to the structural engine."""
+        """The flat equation set handed to the structural engine.
+
+        Returns
+        -------
+        EquationSet
+
+        Examples
+        --------
+        >>> EquationModel("der(x) = -k*x").equation_set().states
+        [x]
+        """
         chosen = {kind: [x for x, s in self.state_select.items() if s == kind]
                   for kind in ("avoid", "prefer", "always")}
         return EquationSet(states=list(self.states), algebraic=list(self.variables),
@@ -256,12 +341,30 @@ class EquationModel:
                            always_states=chosen["always"])
 
     def system(self) -> System:
-        """The reduced model as a `System` (raises naming equations and variables when the
-        model is structurally singular)."""
+        """The reduced model as a `System`.
+
+        Returns
+        -------
+        System
+
+        Raises
+        ------
+        StructureError
+            Naming equations and variables when the model is structurally singular.
+
+        Examples
+        --------
+        >>> EquationModel("der(x) = -k*x", params={"k": 2.0}).system().params
+        {k: 2.0}
+        """
         return reduce(self.equation_set(), name=self.name)
 
     def sorting(self) -> Sorting:
         """The causal order, the algebraic loops, the constraints and the true model order.
+
+        Returns
+        -------
+        Sorting
 
         Examples
         --------

@@ -505,13 +505,14 @@ class _Reader:
         except ModelError as error:
             message = str(error)
             key = next((k for k in ("state_select", "states", "variables", "inputs")
-                        if k.replace("_", "") in message.replace("_", "")), None)
+                        if re.search(rf"\b{k.rstrip('s')}", message)), None)
             if key is not None and key in table:
                 raise self.error(f"[equations] {message}", path, key) from None
             raise self.equation_error(message, None) from None
 
     # -- component models ---------------------------------------------------------------------
     def component_model(self, data: dict, name: str | None) -> Any:
+        from ..components import Component
         from .component_types import component_class
         from .model import component_model_class
 
@@ -537,6 +538,10 @@ class _Reader:
                                      "\"...\"", path, key)
             kind, label = entry["type"], entry["name"]
             values = {k: v for k, v in entry.items() if k not in ("type", "name")}
+            if "connections" in values:
+                raise self.error(f"[[components]] {label}: connections belongs at the top of "
+                                 "the file: write connections = [...] before the first "
+                                 "[[components]]", path, "connections")
             for key, value in values.items():
                 if isinstance(value, bool) or not isinstance(value, (*_NUMBER, str)):
                     raise self.error(f"{kind} {label}: {key} = {value!r}: expected a number or "
@@ -545,12 +550,14 @@ class _Reader:
                     raise self.error(f"{kind} {label}: {key} = {value!r}: expected a finite "
                                      "number", path, key)
             try:
-                model.add(component_class(kind)(label, **values))
+                part = model.add(component_class(kind)(label, **values))
             except ModelError as error:
                 raise self.error(f"[[components]] {label}: {error}", path,
                                  "type" if "type" in str(error) else None) from None
             except TypeError as error:  # a composite model's own keyword arguments
                 raise self.error(f"[[components]] {label}: {kind} {error}", path) from None
+            if not isinstance(part, Component):  # a composite: keep its arguments for saving
+                part.model_file_values = dict(values)
             self.component_lines[label] = self.locator.at(path)[0]
         where = self.locator.items((), "connections")
         for index, (a, b) in enumerate(connections):

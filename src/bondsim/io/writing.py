@@ -1,7 +1,8 @@
 """Writing model files: the TOML subset bondsim writes, by hand (no TOML-writing dependency).
 
-What is written: top-level ``format``, ``name``, ``description`` and ``bondgraph`` (a
-multi-line literal string, or the ``[[elements]]``/``[[bonds]]`` tables), then the tables
+What is written: top-level ``format``, ``name``, ``description`` and the model: ``bondgraph``
+(a multi-line literal string, or the ``[[elements]]``/``[[bonds]]`` tables), an
+``[equations]`` table, or ``connections`` and ``[[components]]`` tables; then the tables
 ``[parameters]``, ``[initial]``, ``[inputs]``, ``[outputs]``, ``[units]`` and ``[simulation]``
 with bare or quoted keys; values are strings, integers, floats (their shortest round-trip
 form, ``inf`` and ``nan`` included), booleans, lists of strings, and ``{ value = ..., unit =
@@ -15,6 +16,8 @@ import re
 from os import PathLike
 from pathlib import Path
 from typing import Any
+
+import sympy
 
 from ..bondgraph.elements import Sensor
 from ..bondgraph.graph import BondGraph
@@ -62,6 +65,8 @@ def toml_value(value: Any) -> str:
         return "[" + ", ".join(toml_value(v) for v in value) + "]"
     if isinstance(value, dict):
         return "{ " + ", ".join(f"{_key(k)} = {toml_value(v)}" for k, v in value.items()) + " }"
+    if isinstance(value, sympy.Basic):
+        return toml_value(value_text(value))
     raise ModelError(f"cannot write {value!r} ({type(value).__name__}) to a model file")
 
 
@@ -99,6 +104,67 @@ def _tables(graph: BondGraph) -> list[str]:
     return lines
 
 
+def _equations(model: Any) -> list[str]:
+    """The ``[equations]`` table of an `EquationModel`."""
+    lines = ["\n[equations]"]
+    if isinstance(model.lines, str):
+        lines.append(f"lines = {_multiline(model.lines)}")
+    else:
+        lines.append("lines = [")
+        lines.extend(f"    {toml_value(line)}," for line in model.lines)
+        lines.append("]")
+    for key, names in (("variables", model.variables), ("inputs", model.inputs)):
+        if names:
+            lines.append(f"{key} = {toml_value([s.name for s in names])}")
+    if model.state_order is not None:
+        lines.append(f"states = {toml_value(list(model.state_order))}")
+    if model.selection:
+        lines.append(f"state_select = {toml_value(model.selection)}")
+    return lines
+
+
+def _components(model: Any) -> list[str]:
+    """``connections`` and the ``[[components]]`` tables of a component model."""
+    from ..components import Component
+    from .component_types import component_type
+
+    def label(port: Any) -> str:
+        for name, part in model.components.items():
+            if port.component is part:
+                return f"{name}.{port.name}"
+            exposed = [key for key, inner in getattr(part, "ports", {}).items() if inner is port]
+            if not isinstance(part, Component) and exposed:
+                return f"{name}.{exposed[0]}"
+        raise ModelError(f"model {model.name!r}: the connection at {port} joins a port inside "
+                         "a component; a model file connects the components' own ports")
+
+    lines = []
+    if model.connections:
+        lines.append("connections = [")
+        lines.extend(f"    {toml_value([label(a), label(b)])}," for a, b in model.connections)
+        lines.append("]")
+    for name, part in model.components.items():
+        entry: dict[str, Any] = {"type": component_type(part), "name": name}
+        if isinstance(part, Component):
+            defaults = type(part).parameters
+            entry.update({key: value for key, value in part.values.items()
+                          if value is not None and not _same(value, defaults.get(key))})
+        else:
+            values = getattr(part, "model_file_values", None)
+            if values is None:
+                raise ModelError(f"{type(part).__name__} {name!r}: a composite component built "
+                                 "in Python keeps no record of its arguments; build it from a "
+                                 "model file to save it")
+            entry.update(values)
+        lines.append("\n[[components]]")
+        lines.extend(f"{_key(k)} = {toml_value(_parameter_value(v))}" for k, v in entry.items())
+    return lines
+
+
+def _same(value: Any, default: Any) -> bool:
+    return type(value) is type(default) and value == default
+
+
 def _text_unchanged(model: Model) -> bool:
     """True when `model.text` still reads into a graph equal to `model.graph`."""
     if model.text is None:
@@ -132,31 +198,34 @@ def dumps(model: Model, form: str | None = None) -> str:
     """
     if form not in (None, "text", "tables"):
         raise ModelError(f"form must be 'text' or 'tables', got {form!r}")
-    graph = model.graph
-    if form is None:
-        form = "tables" if any(b.prefer for b in graph.bonds) else "text"
-    if form == "tables" and graph.params:
-        raise ModelError("the tables form has no 'param' statements; move the graph's "
-                         f"parameters ({', '.join(graph.params)}) to Model.parameters")
-    if form == "tables" and graph.outputs:
-        raise ModelError("the tables form has no 'output' statements; move the graph's "
-                         f"outputs ({', '.join(graph.outputs)}) to Model.outputs")
     lines = [f"format = {FORMAT_VERSION}"]
     if model.name:
         lines.append(f"name = {toml_value(model.name)}")
     if model.description:
         text = model.description
         lines.append(f"description = {_multiline(text) if chr(10) in text else toml_value(text)}")
-    if form == "text":
-        text = model.text if _text_unchanged(model) else graph_text(graph) + "\n"
-        lines.append(f"bondgraph = {_multiline(text)}")
+    parameters = dict(model.parameters)
+    outputs = dict(model.outputs)
+    if model.kind == "graph":
+        lines.extend(_graph(model, form))
     else:
-        if graph.inputs:
-            lines.append(f"extra_inputs = {toml_value(list(graph.inputs))}")
-        lines.extend(_tables(graph))
+        if form is not None:
+            raise ModelError(f"form={form!r} is for bond graphs; this model holds "
+                             f"{model.kind}")
+        definition = model.definition
+        own = (definition.outputs if model.kind == "components"
+               else {s.name: e for s, e in definition.outputs.items()})
+        outputs = {name: value_text(e) if not isinstance(e, str) else e
+                   for name, e in own.items()} | outputs
+        if model.kind == "equations":
+            parameters = {s.name: v for s, v in definition.params.items()
+                          if v is not None} | parameters
+            lines.extend(_equations(definition))
+        else:
+            lines.extend(_components(definition))
     units = dict(model.units)
-    for table, values in (("parameters", model.parameters), ("initial", model.initial),
-                          ("inputs", model.inputs), ("outputs", model.outputs)):
+    for table, values in (("parameters", parameters), ("initial", model.initial),
+                          ("inputs", model.inputs), ("outputs", outputs)):
         if not values:
             continue
         lines.append(f"\n[{table}]")
@@ -168,8 +237,29 @@ def dumps(model: Model, form: str | None = None) -> str:
     for table, values in (("units", units), ("simulation", model.simulation)):
         if values:
             lines.append(f"\n[{table}]")
-            lines.extend(f"{_key(k)} = {toml_value(v)}" for k, v in values.items())
+            lines.extend(f"{_key(k)} = {toml_value(v)}" for k, v in values.items()
+                         if v is not None)
     return "\n".join(lines) + "\n"
+
+
+def _graph(model: Model, form: str | None) -> list[str]:
+    """The bond graph: the ``bondgraph`` text, or ``[[elements]]`` and ``[[bonds]]``."""
+    graph = model.graph
+    if form is None:
+        form = "tables" if any(b.prefer for b in graph.bonds) else "text"
+    if form == "tables" and graph.params:
+        raise ModelError("the tables form has no 'param' statements; move the graph's "
+                         f"parameters ({', '.join(graph.params)}) to Model.parameters")
+    if form == "tables" and graph.outputs:
+        raise ModelError("the tables form has no 'output' statements; move the graph's "
+                         f"outputs ({', '.join(graph.outputs)}) to Model.outputs")
+    if form == "text":
+        text = model.text if _text_unchanged(model) else graph_text(graph) + "\n"
+        return [f"bondgraph = {_multiline(text)}"]
+    lines = []
+    if graph.inputs:
+        lines.append(f"extra_inputs = {toml_value(list(graph.inputs))}")
+    return lines + _tables(graph)
 
 
 def save(model: Model, path: str | PathLike, form: str | None = None) -> Path:
