@@ -126,8 +126,8 @@ class _Reader:
                           source=self.source)
 
     def read(self, text: str) -> BondGraph:
-        for self.number, raw in enumerate(text_lines(text, self.source, "bond-list text"),
-                                          start=1):
+        lines = text_lines(text, self.source, "bond-list text")
+        for self.number, raw in enumerate(lines, start=1):
             self.line = raw
             content = raw.split("#", 1)[0].rstrip()
             if not content.strip():
