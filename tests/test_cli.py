@@ -73,7 +73,7 @@ def test_a_broken_file_names_its_line(tmp_path):
     broken = tmp_path / "broken.toml"
     broken.write_text(Path(MSD).read_text().replace("1:v -> R:b", "1:v => R:b"))
     run = bondsim("check", str(broken))
-    assert run.returncode == 1
+    assert run.returncode == 2
     assert "broken.toml, line 9, column 5" in run.stderr
 
 

@@ -57,5 +57,5 @@ def test_cli_error_exit_code(tmp_path):
     model.write_text("Se:E -> Q:x\n")
     result = subprocess.run([sys.executable, "-m", "bondsim.cli", "equations", str(model)],
                             capture_output=True, text=True)
-    assert result.returncode == 1
+    assert result.returncode == 2  # bad input
     assert "line 1" in result.stderr and "unknown element kind 'Q'" in result.stderr

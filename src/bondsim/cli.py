@@ -1,16 +1,20 @@
 """The ``bondsim`` command: check, derive, linearize, simulate and draw model files.
 
-FILE is a TOML model file (``.toml``, see docs/model-format.md) or a bond-list text file
-(any other name). Exit codes: 0 done, 1 an error in the model (its file and line are named),
-2 a usage error (bad arguments, a file that cannot be read).
+FILE is a TOML model file (``.toml``, see docs/model-format.md: a bond graph, an equation
+model or a component model) or a bond-list text file (any other name). Exit codes: 0 done,
+1 a failed run (a simulation, linear algebra or iteration that failed), 2 bad input (bad
+arguments, a file that cannot be read, an error in the model, its file and line named). No
+error prints a traceback unless ``--debug`` is given.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import threading
 import time
+import traceback
 import warnings
 from collections.abc import Sequence
 from typing import Any, TextIO
@@ -18,11 +22,15 @@ from typing import Any, TextIO
 import sympy
 
 from .bondgraph import BondGraph
-from .core.errors import BondsimError, ModelError
+from .core.errors import BondsimError, ModelError, optional_import
+from .core.expressions import as_expression
 
-__all__ = ["main", "DEMO", "EXIT_OK", "EXIT_MODEL_ERROR", "EXIT_USAGE"]
+__all__ = ["main", "DEMO", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_USAGE",
+           "EXIT_MODEL_ERROR"]
 
-EXIT_OK, EXIT_MODEL_ERROR, EXIT_USAGE = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+#: bad arguments and errors in the model are both bad input
+EXIT_USAGE = EXIT_MODEL_ERROR = EXIT_BAD_INPUT
 
 #: Mughal Ex. 5.6/5.8, a mass-spring-damper driven by a force
 DEMO = """\
@@ -66,8 +74,8 @@ def _load(path: str, caught: list | None = None):
             model = load(path)
         except FileNotFoundError:
             raise _UsageError(f"no such file: {path}") from None
-        except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:
-            raise _UsageError(f"cannot read {path}: {error}") from None
+        except OSError as error:
+            raise _UsageError(f"cannot read {path}: {error.strerror or error}") from None
     for warning in seen:
         if caught is not None:
             caught.append(str(warning.message))
@@ -85,12 +93,14 @@ def _names(symbols: Sequence[Any], units: dict[str, str] | None = None) -> str:
 def _check(args: argparse.Namespace) -> int:
     notes: list[str] = []
     model = _load(args.file, notes)
-    report = model.graph.assign_causality()
+    report = None
+    if model.kind == "graph":
+        report = model.graph.assign_causality()
     system = model.system()
     print(f"Model {model.name or ''} ({args.file})".replace("  ", " "))
     if model.description:
-        print(f"  {model.description.strip().splitlines()[0]}")
-    print(report)
+        print(f"  {model.description.strip().split(chr(10))[0]}")
+    print(report if report is not None else model.definition.sorting())
     print(f"  states: {_names(system.states, model.units)}")
     print(f"  inputs: {_names(system.inputs, model.units)}")
     print(f"  outputs: {_names(system.outputs, model.units)}")
@@ -100,11 +110,15 @@ def _check(args: argparse.Namespace) -> int:
         values.append(f"{symbol.name} = {'?' if value is None else value}"
                       + (f" {unit}" if unit else ""))
     print(f"  parameters: {', '.join(values) or 'none'}")
-    notes.extend(f"{model.graph.elements[name].label} is in derivative causality: its state "
-                 "is eliminated (see 'dependent storage' in the equations)"
-                 for name in report.derivative_causality)
-    notes.extend(f"algebraic loop through {', '.join(loop)} (solved symbolically where linear)"
-                 for loop in report.algebraic_loops)
+    print(f"  simulation: t = {model.setting('t_start'):g} .. {model.setting('t_end'):g}, "
+          f"{model.setting('points')} points, {model.solver_options().method or 'default'} "
+          "method")
+    if report is not None:
+        notes.extend(f"{model.graph.elements[name].label} is in derivative causality: its "
+                     "state is eliminated (see 'dependent storage' in the equations)"
+                     for name in report.derivative_causality)
+        notes.extend(f"algebraic loop through {', '.join(loop)} (solved symbolically where "
+                     "linear)" for loop in report.algebraic_loops)
     missing = [s.name for s, v in system.params.items() if v is None]
     if missing:
         notes.append(f"no value for parameter(s) {', '.join(missing)}: give them in "
@@ -119,7 +133,7 @@ def _check(args: argparse.Namespace) -> int:
 def _equations(args: argparse.Namespace) -> int:
     model = _load(args.file)
     if args.listing:
-        print(model.graph.equations())
+        print(model.graph.equations() if model.kind == "graph" else model.definition.sorting())
     elif args.latex:
         from .io import to_latex
 
@@ -137,6 +151,8 @@ def _assignments(pairs: Sequence[str]) -> dict[str, float]:
             values[name.strip()] = float(text)
         except ValueError:
             sep = ""
+        if sep and not math.isfinite(values.get(name.strip(), 0.0)):
+            raise _UsageError(f"--at {pair!r}: the value must be a finite number")
         if not sep or not name.strip():
             raise _UsageError(f"--at {pair!r}: expected NAME=NUMBER, e.g. --at q_k=0.1")
     return values
@@ -144,7 +160,7 @@ def _assignments(pairs: Sequence[str]) -> dict[str, float]:
 
 def _resolved(params: dict, given: dict[str, float]) -> dict[sympy.Symbol, Any]:
     """Parameter values, expression defaults evaluated through the others."""
-    values = {s: (sympy.sympify(v) if v is not None else None) for s, v in params.items()}
+    values = {s: (as_expression(v) if v is not None else None) for s, v in params.items()}
     values |= {s: sympy.Float(given[s.name]) for s in params if s.name in given}
     known = {s: v for s, v in values.items() if v is not None}
     for _ in range(len(known)):
@@ -291,13 +307,9 @@ def _write_csv(result: Any, path: str) -> None:
 
 
 def _plot(result: Any, model: Any, path: str) -> None:
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise ModelError("--plot needs matplotlib: pip install 'bondsim[plot]'") from None
+    matplotlib = optional_import("matplotlib", "plot", "--plot")
+    matplotlib.use("Agg")
+    plt = optional_import("matplotlib.pyplot", "plot", "--plot")
     from .viz.plots import simulation_plot
 
     axes = simulation_plot(result, units=model.units,
@@ -311,12 +323,13 @@ def _plot(result: Any, model: Any, path: str) -> None:
 def _simulate(args: argparse.Namespace) -> int:
     model = _load(args.file)
     t_end = args.t_end if args.t_end is not None else model.setting("t_end")
-    if not t_end > model.setting("t_start"):
-        raise _UsageError(f"--t-end {t_end:g} must be later than t_start = "
+    if not (math.isfinite(t_end) and t_end > model.setting("t_start")):
+        raise _UsageError(f"--t-end {t_end:g} must be a finite time later than t_start = "
                           f"{model.setting('t_start'):g}")
+    times = model.times(t_end)
     show = args.progress or sys.stderr.isatty()
     with _Progress(float(t_end), sys.stderr, show, delay=0.0 if args.progress else 0.5) as bar:
-        result = model.simulate(model.times(t_end), inputs=bar.watch(model.inputs))
+        result = model.simulate(times, inputs=bar.watch(model.inputs))
     print(f"Simulated {model.name} to t = {result.t[-1]:g}: {result.message}; "
           f"{result.stats.get('nfev')} evaluations, {result.stats.get('wall_time', 0):.2f} s")
     final = {**result.states, **result.outputs}
@@ -338,6 +351,9 @@ def _draw(args: argparse.Namespace) -> int:
     if not args.output.lower().endswith((".svg", ".png")):
         raise _UsageError(f"-o {args.output}: give a .svg or .png file name")
     model = _load(args.file)
+    if model.kind != "graph":
+        raise _UsageError(f"{args.file} holds {model.kind}, not a bond graph: draw draws bond "
+                          "graphs")
     drawing = draw(model.graph, args.output, engine=args.engine)
     print(f"wrote {args.output}: {len(drawing.nodes)} elements, {len(drawing.bonds)} bonds")
     return EXIT_OK
@@ -346,12 +362,18 @@ def _draw(args: argparse.Namespace) -> int:
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="bondsim", description=__doc__.split("\n\n")[0],
-        epilog="exit codes: 0 ok, 1 model error, 2 usage error",
+        epilog="exit codes: 0 ok, 1 failed run, 2 bad input (arguments, file or model)",
     )
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error")
+    # also after the command (bondsim check FILE --debug); SUPPRESS keeps the main default
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show the traceback of an error")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def command(name: str, run, help: str) -> argparse.ArgumentParser:
-        sub = commands.add_parser(name, help=help, description=help)
+        sub = commands.add_parser(name, help=help, description=help, parents=[common])
         sub.set_defaults(run=run)
         return sub
 
@@ -387,8 +409,40 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _failure(error: BaseException) -> tuple[int, str]:
+    """The exit code and the message for an error a command raised."""
+    import numpy as np
+
+    if isinstance(error, _UsageError | ModelError):
+        return EXIT_BAD_INPUT, str(error)
+    if isinstance(error, OSError) and not isinstance(error, ImportError):
+        return EXIT_BAD_INPUT, str(error)
+    if isinstance(error, BondsimError):
+        return EXIT_FAILED, str(error)
+    if isinstance(error, np.linalg.LinAlgError):
+        return EXIT_FAILED, (f"linear algebra failed: {error} (a singular or non-finite "
+                             "matrix: check the parameter values and the operating point)")
+    if isinstance(error, RecursionError | MemoryError):
+        return EXIT_FAILED, (f"the model is too large or too deeply nested to handle "
+                             f"({type(error).__name__})")
+    return EXIT_FAILED, (f"internal error: {type(error).__name__}: {error}; run again with "
+                         "--debug for the traceback and report it")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``bondsim`` command; returns the exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after ``bondsim``; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        `EXIT_OK` (0), `EXIT_FAILED` (1: a run failed) or `EXIT_BAD_INPUT` (2: bad arguments,
+        an unreadable file or an error in the model). Errors are printed on stderr in one
+        line, without a traceback unless ``--debug`` is given.
 
     Examples
     --------
@@ -405,12 +459,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exit.code or 0)
     try:
         return args.run(args)
-    except _UsageError as error:
-        print(f"bondsim {args.command}: error: {error}", file=sys.stderr)
-        return EXIT_USAGE
-    except (BondsimError, OSError) as error:
-        print(f"bondsim {args.command}: error: {error}", file=sys.stderr)
-        return EXIT_MODEL_ERROR
+    except KeyboardInterrupt:
+        print(f"bondsim {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:  # every error ends in one line and an exit code
+        code, message = _failure(error)
+        print(f"bondsim {args.command}: error: {message}", file=sys.stderr)
+        if getattr(args, "debug", False):
+            traceback.print_exc(file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":  # pragma: no cover
