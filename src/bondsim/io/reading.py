@@ -307,12 +307,20 @@ class _Reader:
     def form(self, data: dict) -> str:
         found = [form for form, keys in _FORMS.items() if any(key in data for key in keys)]
         if len(found) != 1:
-            raise self.error(
+            line = column = None
+            for key in (k for f in found[1:] for k in _FORMS[f] if k in data):
+                for path, name in (((), key), ((key,), None), ((key, 0), None)):
+                    if (path, name) in self.locator.where:
+                        line, column = self.locator.where[(path, name)]
+                        break
+                if line is not None:
+                    break
+            raise ParseError(
                 "expected one model: a bond graph as text (bondgraph = \"\"\"...\"\"\") or as "
                 "tables ([[elements]] and [[bonds]]), equations ([equations] lines = [...]) or "
                 "components ([[components]] and connections = [...]); "
                 + (f"found {' and '.join(found)}" if found else "found none"),
-                (), next((k for f in found[1:] for k in _FORMS[f] if k in data), None))
+                line=line, column=column, source=self.source)
         return found[0]
 
     def read(self, validate: bool) -> Model:
