@@ -85,3 +85,116 @@ def test_usage_errors_exit_with_2(tmp_path):
     assert main(["draw", MSD, "-o", str(tmp_path / "g.pdf")]) == 2
     assert main(["frobnicate"]) == 2
     assert main(["simulate", "--help"]) == 0
+
+
+EQUATION_FILE = '''\
+name = "decay"
+[equations]
+lines = ["der(x) = -x/tau"]
+[parameters]
+tau = 2.0
+[initial]
+x = 1.0
+[simulation]
+t_end = 4.0
+points = 5
+'''
+
+COMPONENT_FILE = '''\
+name = "rc"
+connections = [["C1.p", "R1.p"], ["C1.n", "R1.n"], ["R1.n", "gnd.p"]]
+[[components]]
+type = "Capacitor"
+name = "C1"
+C = 1e-3
+[[components]]
+type = "Resistor"
+name = "R1"
+R = 1000.0
+[[components]]
+type = "Ground"
+name = "gnd"
+[initial]
+C1_v = 1.0
+[simulation]
+t_end = 1.0
+'''
+
+
+def run_main(capsys, *args: str) -> tuple[int, str, str]:
+    from bondsim.cli import main
+
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("text", [EQUATION_FILE, COMPONENT_FILE])
+def test_equation_and_component_files_check_and_simulate(text, tmp_path, capsys):
+    path = tmp_path / "model.toml"
+    path.write_text(text)
+    code, out, err = run_main(capsys, "check", str(path))
+    assert code == 0, err
+    assert "Causal order" in out and "ok: 1 states" in out
+    out_csv = tmp_path / "out.csv"
+    code, out, err = run_main(capsys, "simulate", str(path), "-o", str(out_csv))
+    assert code == 0, err
+    rows = list(csv.reader(out_csv.open()))
+    assert float(rows[-1][1]) == pytest.approx(0.1353352832 if "decay" in text else 0.3678794412,
+                                               rel=1e-4)  # exp(-2), exp(-1)
+    code, _, err = run_main(capsys, "draw", str(path), "-o", str(tmp_path / "m.svg"))
+    assert code == 2 and "not a bond graph" in err
+
+
+@pytest.mark.parametrize("content, words", [
+    (b"bondgraph = 'Se:E -> 1:a'\n# caf\xe9\n", "line 2, column 6: not UTF-8 text"),
+    (b"bondgraph = 'Se:E -> 1:a'\n[simulation]\nt_end = nan\n", "t_end = nan"),
+    (b"bondgraph = 'Se:E -> 1:a'\n[simulation]\npoints = 0\n", "points = 0"),
+    (b"bondgraph = 'Se:E -> 1:a'\n[simulation]\npoints = 1000000000\n", "limit"),
+    (b"x = " + b"[" * 5000 + b"]" * 5000 + b"\n", "nested too deeply"),
+])
+def test_bad_files_exit_with_2_and_no_traceback(content, words, tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_bytes(content)
+    code, _, err = run_main(capsys, "check", str(path))
+    assert code == 2
+    assert words in err and "Traceback" not in err
+    assert err.count("\n") == 1  # one line
+
+
+def test_devices_directories_and_bad_options_exit_with_2(tmp_path, capsys):
+    for path in (str(tmp_path), "/dev/zero"):
+        code, _, err = run_main(capsys, "check", path)
+        assert code == 2 and "not a regular file" in err
+    code, _, err = run_main(capsys, "simulate", MSD, "--t-end", "nan")
+    assert code == 2 and "--t-end" in err
+    code, _, err = run_main(capsys, "linearize", MSD, "--at", "b=inf")
+    assert code == 2 and "finite" in err
+
+
+@pytest.mark.parametrize("error, code, words", [
+    ("linalg", 1, "linear algebra failed: Singular matrix"),
+    ("simulation", 1, "the solver stopped at t = 1.5"),
+    ("internal", 1, "internal error: RuntimeError: boom; run again with --debug"),
+])
+def test_failed_runs_exit_with_1_and_debug_shows_the_traceback(error, code, words,
+                                                              monkeypatch, capsys):
+    import numpy as np
+
+    import bondsim as bs
+    from bondsim.io import Model
+
+    errors = {"linalg": np.linalg.LinAlgError("Singular matrix"),
+              "simulation": bs.SimulationError("the solver stopped at t = 1.5"),
+              "internal": RuntimeError("boom")}
+
+    def failing(self, *args, **kwargs):
+        raise errors[error]
+
+    monkeypatch.setattr(Model, "simulate", failing)
+    got, _, err = run_main(capsys, "simulate", MSD)
+    assert got == code and words in err and "Traceback" not in err
+    got, _, err = run_main(capsys, "simulate", MSD, "--debug")
+    assert got == code and "Traceback (most recent call last)" in err
+    got, _, err = run_main(capsys, "--debug", "simulate", MSD)
+    assert got == code and "Traceback (most recent call last)" in err
