@@ -222,3 +222,17 @@ def test_the_simulation_table_is_one_solver_options():
     assert options.max_steps == bs.config.MAX_STEPS
     assert Model(bs.BondGraph()).setting("t_end") == bs.config.MODEL_T_END
     assert Model(bs.BondGraph()).setting("points") == bs.config.GRID_POINTS
+
+
+def test_the_examples_of_the_format_page_load():
+    """docs/model-format.md: its equation- and component-model examples are valid files."""
+    import re
+    from pathlib import Path
+
+    page = (Path(__file__).parents[2] / "docs" / "model-format.md").read_text()
+    blocks = [b for b in re.findall(r"```toml\n(.*?)```", page, re.S)
+              if "[equations]" in b or "[[components]]" in b]
+    assert len(blocks) == 2
+    for block in blocks:
+        model = loads(block)
+        assert model.system().states
