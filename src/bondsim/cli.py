@@ -176,12 +176,8 @@ def _matrix_text(matrix: Any) -> str:
 
 
 def _transfer_functions(lin: Any) -> sympy.Matrix:
-    try:
-        from .analysis import transfer_function
-    except ImportError:  # pragma: no cover - the analysis package is being written alongside
-        s = sympy.Symbol("s")
-        A, B, C, D = (sympy.Matrix(M) for M in lin)
-        return (C * (s * sympy.eye(A.rows) - A).inv() * B + D).applyfunc(sympy.cancel)
+    from .analysis import transfer_function
+
     return transfer_function(lin)
 
 

@@ -31,7 +31,7 @@ _SECOND = re.compile(r"\bder\(\s*der\(\s*([A-Za-z_]\w*)\s*\)\s*\)")
 class Sorting:
     """The causal order the engine found, in the textbook's bracket notation.
 
-    Attributes
+    Parameters
     ----------
     assignments : tuple of (str, str, str)
         Equation text, the variable it is solved for, and the block it belongs to

@@ -23,6 +23,19 @@ _ARROWS = {None: "->", "head": "->|", "tail": "|->"}
 def value_text(value: Any) -> str:
     """A parameter value as the bond-list syntax writes it.
 
+    Parameters
+    ----------
+    value : str, int, float or sympy expression
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ModelError
+        For a boolean, another type, or a value that spans lines or holds a ``#``.
+
     Examples
     --------
     >>> value_text(0.1), value_text("1/k"), value_text(sympy.Symbol("k") ** 2)
@@ -50,6 +63,14 @@ def _end(bond: Bond, which: str) -> str:
 
 def graph_text(graph: BondGraph) -> str:
     """The bond-list text that reads back into the same graph.
+
+    Parameters
+    ----------
+    graph : BondGraph
+
+    Returns
+    -------
+    str
 
     Raises
     ------

@@ -40,6 +40,20 @@ def _key(key: str) -> str:
 def toml_value(value: Any) -> str:
     """One TOML value.
 
+    Parameters
+    ----------
+    value : bool, int, float, str, list, tuple, dict or sympy expression
+        A sympy expression is written as its text.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ModelError
+        For a value of another type.
+
     Examples
     --------
     >>> toml_value("step(1, t0=1)"), toml_value(1e-6), toml_value(3), toml_value(["a"])
@@ -177,6 +191,21 @@ def _text_unchanged(model: Model) -> bool:
 
 def dumps(model: Model, form: str | None = None) -> str:
     """The model as TOML text; see `save`.
+
+    Parameters
+    ----------
+    model : Model
+    form : {"text", "tables"}, optional
+        How to write a bond graph (see `save`); None for the other kinds.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ModelError
+        For a value TOML or the chosen form cannot hold.
 
     Examples
     --------
