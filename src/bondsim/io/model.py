@@ -183,25 +183,18 @@ class Model:
     components: Any = None
 
     def __post_init__(self) -> None:
-        from ..components import EquationModel
-
-        component_model = component_model_class()
         if self.graph is not None and not isinstance(self.graph, BondGraph):
-            moved = self.graph
-            self.graph = None
-            if isinstance(moved, EquationModel) and self.equations is None:
-                self.equations = moved
-            elif isinstance(moved, component_model) and self.components is None:
-                self.components = moved
-            else:
+            moved, self.graph = self.graph, None
+            kind = _kind_of(moved)
+            if kind is None or getattr(self, kind) is not None:
                 raise TypeError("a Model holds a BondGraph, an EquationModel or a "
                                 f"ComponentModel, got {type(moved).__name__}")
-        if self.equations is not None and not isinstance(self.equations, EquationModel):
-            raise TypeError(f"equations must be an EquationModel, got "
-                            f"{type(self.equations).__name__}")
-        if self.components is not None and not isinstance(self.components, component_model):
-            raise TypeError(f"components must be a ComponentModel, got "
-                            f"{type(self.components).__name__}")
+            setattr(self, kind, moved)
+        for kind in ("equations", "components"):
+            value = getattr(self, kind)
+            if value is not None and _kind_of(value) != kind:
+                expected = "an EquationModel" if kind == "equations" else "a ComponentModel"
+                raise TypeError(f"{kind} must be {expected}, got {type(value).__name__}")
         given = [kind for kind in KINDS if getattr(self, kind) is not None]
         if len(given) != 1:
             raise ModelError("a Model holds exactly one model: a bond graph (graph=), an "
@@ -392,6 +385,19 @@ max_steps=500000)
 
     def __repr__(self) -> str:
         return f"<Model {self.name or ''}{' ' if self.name else ''}of {self.definition!r}>"
+
+
+def _kind_of(value: Any) -> str | None:
+    """The attribute of `Model` that holds `value`, or None for no kind of model."""
+    if isinstance(value, BondGraph):
+        return "graph"
+    from ..components import EquationModel  # lazily: bond-graph models do not need it
+
+    if isinstance(value, EquationModel):
+        return "equations"
+    if isinstance(value, component_model_class()):
+        return "components"
+    return None
 
 
 def _symbol(name: str) -> Any:
