@@ -199,3 +199,9 @@ def test_equation_models_refuse_what_says_nothing_or_means_time(equations, kwarg
 def test_parameter_values_must_be_finite():
     with pytest.raises(bs.ParseError, match=r"line 8, column 5: \[parameters\] R = nan"):
         loads(RC_TOML + "[parameters]\nR = nan\n")
+
+
+def test_an_output_of_the_text_and_the_table_is_refused_at_the_table():
+    text = "bondgraph = '''\n" + RC + "output y = q(C)\n'''\n[outputs]\ny = 'e(C)'\n"
+    with pytest.raises(bs.ParseError, match=r"line 8, column 5: output 'y' is defined twice"):
+        loads(text)

@@ -215,8 +215,8 @@ class _Reader:
         if line is not None:
             return ParseError(message, line=line + self.offset, column=column,
                               source=self.source)
-        output = re.match(r"output:(\w+):", message)
-        if output:
+        output = re.match(r"output:(\w+):", message) or re.match(r"output '(\w+)'", message)
+        if output and (("outputs",), output[1]) in self.locator.where:
             return self.error(message, ("outputs",), output[1])
         for kind, name in _LABEL.findall(message):
             element = graph.elements.get(name)
