@@ -102,3 +102,42 @@ def test_expressions_of_dependent_states_evaluate_along_a_run():
     res = model.system().simulate(np.linspace(0, 1, 11), inputs={"T": 1.0}, params=params)
     np.testing.assert_allclose(res.evaluate("x - r*theta"), 0.0, atol=1e-15)
     np.testing.assert_allclose(res.evaluate("m*v**2/2"), 2.0 * (0.5 * res["w"])**2 / 2)
+
+
+@pytest.mark.parametrize("equations, kwargs, error, words", [
+    ("der(x) = -x\n0 = 0", {}, bs.ParseError, "says nothing"),
+    ("der(x) = -x\ny = y", {"variables": ["y"]}, bs.ParseError, "says nothing"),
+    ("der(x) = der(t)", {}, bs.ParseError, "der(t)"),
+    ("der(x) = -t*x", {"inputs": ["t"]}, bs.ModelError, "input 't'"),
+    ("der(x) = y\ny = 1", {"variables": ["t", "y"]}, bs.ModelError, "variable 't'"),
+    ("der(x) = y + u", {"variables": ["y"], "inputs": ["y"]}, bs.ModelError,
+     "declared twice"),
+])
+def test_equation_models_refuse_what_says_nothing_or_means_time(equations, kwargs, error,
+                                                                words):
+    with pytest.raises(error) as caught:
+        EquationModel(equations, **kwargs)
+    assert words in str(caught.value)
+
+
+def test_lines_end_at_newlines_only():
+    """A U+2028 or form feed in a comment is not a line break (as for TOML files)."""
+    with pytest.raises(bs.ParseError) as caught:
+        EquationModel("der(x) = -x  # \u2028 \x0c\r\ny = x +", variables=["y"])
+    assert caught.value.line == 2
+
+
+@pytest.mark.parametrize("kwargs, expected", [
+    ({"equations": None}, "equations must be a str"),
+    ({"equations": ["der(x) = -x", 3]}, "equations must be a str"),
+    ({"equations": "der(x) = -x", "inputs": "F"}, "inputs must be a sequence"),
+])
+def test_a_wrong_argument_type_is_a_type_error(kwargs, expected):
+    with pytest.raises(TypeError, match=expected):
+        EquationModel(**kwargs)
+
+
+def test_outputs_given_as_sympy_are_kept_and_text_is_parsed():
+    x = sp.Symbol("x")
+    model = EquationModel("der(x) = -x", outputs={"double": 2 * x, "half": "x/2"})
+    assert model.system().g == sp.Matrix([2 * x, x / 2])

@@ -136,8 +136,6 @@ def test_a_directory_is_not_a_model_file(tmp_path):
     (lambda: bs.BondGraph.from_text(None), "text must be a str, got NoneType"),
     (lambda: loads(None), "text must be a str, got NoneType"),
     (lambda: load(3), "path must be a str or path-like, got int"),
-    (lambda: bs.EquationModel(None), "equations must be a str"),
-    (lambda: bs.EquationModel("der(x) = -x", inputs="F"), "inputs must be a sequence"),
 ])
 def test_a_wrong_argument_type_is_a_type_error(call, expected):
     with pytest.raises(TypeError, match=expected):
@@ -169,31 +167,12 @@ def test_lines_are_counted_as_the_toml_parser_counts_them():
     with pytest.raises(bs.ParseError) as caught:
         bs.BondGraph.from_text("Se:F -> 1:v  # \u2028 \x0c \x1c\r\n1:v -> Q:m\r\n")
     assert caught.value.line == 2
-    with pytest.raises(bs.ParseError) as caught:
-        bs.EquationModel("der(x) = -x  # \u2028\ny = x +", variables=["y"])
-    assert caught.value.line == 2
 
 
 def test_errors_after_a_line_separator_keep_their_line_in_the_tables():
     with pytest.raises(bs.ParseError) as caught:
         loads(RC_TOML.replace("name = 'rc'", "name = 'rc'  # \u2028") + "[initial]\nq_z = 1\n")
     assert caught.value.line == 8
-
-
-@pytest.mark.parametrize("equations, kwargs, error, words", [
-    ("der(x) = -x\n0 = 0", {}, bs.ParseError, "says nothing"),
-    ("der(x) = -x\ny = y", {"variables": ["y"]}, bs.ParseError, "says nothing"),
-    ("der(x) = der(t)", {}, bs.ParseError, "der(t)"),
-    ("der(x) = -t*x", {"inputs": ["t"]}, bs.ModelError, "input 't'"),
-    ("der(x) = y\ny = 1", {"variables": ["t", "y"]}, bs.ModelError, "variable 't'"),
-    ("der(x) = y + u", {"variables": ["y"], "inputs": ["y"]}, bs.ModelError,
-     "declared twice"),
-])
-def test_equation_models_refuse_what_says_nothing_or_means_time(equations, kwargs, error,
-                                                                words):
-    with pytest.raises(error, match=None) as caught:
-        bs.EquationModel(equations, **kwargs)
-    assert words in str(caught.value)
 
 
 def test_parameter_values_must_be_finite():
