@@ -80,7 +80,7 @@ def check_setting(key: str, value: Any) -> str | None:
         if not math.isfinite(value):
             return f"{key} = {value!r}: expected a finite number"
         return None
-    if key == "first_step" and value is None or key == "method" and value is None:
+    if value is None and key in ("first_step", "method"):
         return None
     from ..simulate.options import SolverOptions
 
