@@ -425,11 +425,6 @@ def _with_defaults(system: System, values: Mapping[str, Any]) -> System:
         used = ", ".join(by_name) or "none"
         raise ModelError(f"parameter(s) {', '.join(unknown)} not used by the model "
                          f"(its parameters: {used})")
-    params = dict(system.params)
-    for name, value in values.items():
-        params[by_name[name]] = parse_expression(value) if isinstance(value, str) else value
-    if not hasattr(system, "replace"):  # TODO(io): drop once System.replace is on main
-        return type(system)(system.states, system.f, system.inputs, system.outputs, system.g,
-                            params, system.algebraic, system.residuals, system.dependent,
-                            system.energy, system.name)
-    return system.replace(params=params)
+    return system.replace(params={
+        by_name[name]: parse_expression(value) if isinstance(value, str) else value
+        for name, value in values.items()})
