@@ -136,6 +136,9 @@ def test_a_directory_is_not_a_model_file(tmp_path):
     (lambda: bs.BondGraph.from_text(None), "text must be a str, got NoneType"),
     (lambda: loads(None), "text must be a str, got NoneType"),
     (lambda: load(3), "path must be a str or path-like, got int"),
+    (lambda: bs.save(bs.BondGraph(), "x.toml"), "model must be a bondsim.io.Model"),
+    (lambda: Model(bs.EquationModel("der(x) = -x"), equations=bs.EquationModel("der(y) = 1")),
+     "a Model holds a BondGraph"),
 ])
 def test_a_wrong_argument_type_is_a_type_error(call, expected):
     with pytest.raises(TypeError, match=expected):

@@ -225,6 +225,9 @@ def dumps(model: Model, form: str | None = None) -> str:
     m = { value = 2.0, unit = "kg" }
     <BLANKLINE>
     """
+    if not isinstance(model, Model):
+        raise TypeError(f"model must be a bondsim.io.Model, got {type(model).__name__}; wrap "
+                        "a BondGraph, EquationModel or ComponentModel in Model(...)")
     if form not in (None, "text", "tables"):
         raise ModelError(f"form must be 'text' or 'tables', got {form!r}")
     lines = [f"format = {FORMAT_VERSION}"]
@@ -309,6 +312,8 @@ def save(model: Model, path: str | PathLike, form: str | None = None) -> Path:
 
     Raises
     ------
+    TypeError
+        If `model` is not a `Model`.
     ModelError
         For a value TOML or the chosen form cannot hold.
 
