@@ -236,3 +236,13 @@ def test_the_examples_of_the_format_page_load():
     for block in blocks:
         model = loads(block)
         assert model.system().states
+
+
+def test_the_file_settings_reach_the_solver_and_a_call_overrides_them():
+    model = loads(EQUATIONS)
+    result = model.simulate()
+    assert result.stats is not None and result.success
+    short = model.simulate(max_steps=3, partial=True)
+    assert not short.success and short.t[-1] < 20.0  # the run stopped at its step budget
+    with pytest.raises(bs.SimulationError, match="t = "):
+        model.simulate(max_steps=3)

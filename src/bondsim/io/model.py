@@ -357,8 +357,10 @@ max_steps=500000)
         t : float or array, optional
             As `System.simulate` takes it; default from the settings.
         **options
-            Override ``x0``, ``inputs``, ``params``, ``method``, ``rtol``, ``atol``,
-            ``max_step`` or pass ``events``.
+            Override ``x0``, ``inputs``, ``params``, or the solver settings (``method``,
+            ``rtol``, ``atol``, ``max_step``, ``first_step``, ``max_steps``, one at a time
+            or as ``options``, a `SolverOptions`), or pass ``events`` and the other keywords
+            of `bondsim.simulate.run.simulate`.
 
         Returns
         -------
@@ -372,16 +374,18 @@ max_steps=500000)
         >>> round(float(model.simulate()["q_C"][-1]), 4)  # 1 - exp(-1)
         0.6321
         """
-        return self.system().simulate(self.times() if t is None else t,
-                                      **(self._simulate_options() | options))
+        from dataclasses import replace
 
-    def _simulate_options(self) -> dict[str, Any]:
         solver = self.solver_options()
-        chosen = {f.name: getattr(solver, f.name) for f in fields(solver)}
-        # first_step and max_steps only when set: not every integrator route takes them
-        chosen = {k: v for k, v in chosen.items()
-                  if k in ("method", "rtol", "atol", "max_step") or k in self.simulation}
-        return {"x0": dict(self.initial), "inputs": dict(self.inputs), **chosen}
+        names = {f.name for f in fields(solver)}
+        given = {key: options.pop(key) for key in list(options) if key in names}
+        if "options" in options:  # a SolverOptions of the caller's own replaces the file's
+            solver = options.pop("options")
+        if given:
+            solver = replace(solver, **given)
+        values = {"x0": dict(self.initial), "inputs": dict(self.inputs)} | options
+        return self.system().simulate(self.times() if t is None else t, options=solver,
+                                      **values)
 
     def __repr__(self) -> str:
         return f"<Model {self.name or ''}{' ' if self.name else ''}of {self.definition!r}>"
