@@ -32,7 +32,7 @@ from .elements import KINDS, Element, Junction, Sensor
 if TYPE_CHECKING:
     from .graph import BondGraph
 
-__all__ = ["parse_bond_graph", "text_lines"]
+__all__ = ["parse_bond_graph", "text_lines", "check_syntax"]
 
 _END = r"[\w:.]+"
 _BOND = re.compile(rf"(?P<a>{_END})\s*(?P<arrow>\|->|->\||->)\s*(?P<b>{_END})(?P<rest>.*)")
@@ -47,6 +47,36 @@ _ANY_REFERENCE = {kind: (lambda name: sympy.Symbol(name)) for kind in "efqp"}
 
 
 _SOURCES = ("Se", "Sf")
+
+
+def check_syntax(text: str) -> sympy.Expr:
+    """Read an expression as the bond-list text takes it, with ``e(X)``, ``f(X)``, ``q(X)``
+    and ``p(X)`` of any name, to check its syntax before the graph resolves the names.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    sympy.Expr
+        The expression, references read as plain symbols.
+
+    Raises
+    ------
+    ParseError
+        With the column of the mistake.
+
+    Examples
+    --------
+    >>> check_syntax("e(k)/2 + m")
+    k/2 + m
+    >>> check_syntax("e(k) +")
+    Traceback (most recent call last):
+    ...
+    bondsim.core.errors.ParseError: column 7: invalid syntax in 'e(k) +'
+    """
+    return parse_expression(text, references=_ANY_REFERENCE)
 
 
 def text_lines(text: str, source: str | None = None, what: str = "text") -> list[str]:
@@ -262,7 +292,7 @@ class _Reader:
     def _check_syntax(self, value: str, column: int, owner: Element | None = None,
                       key: str | None = None) -> None:
         try:
-            parse_expression(value, references=_ANY_REFERENCE)
+            check_syntax(value)
         except ParseError as error:
             where = f"{owner.label}: {key} = {value}: " if owner else ""
             raise self.error(

@@ -606,12 +606,11 @@ class _Reader:
                              source=self.source) from None
 
     def expression(self, table: str | tuple, key: str, text: str) -> None:
-        from ..bondgraph.text import _ANY_REFERENCE
-        from ..core.expressions import parse_expression
+        from ..bondgraph.text import check_syntax
 
         path = (table,) if isinstance(table, str) else table
         try:
-            parse_expression(text, references=_ANY_REFERENCE)
+            check_syntax(text)
         except ParseError as error:
             line, column = self.locator.at(path, key)
             if error.column and column is not None and self.locator.at(path, key) != \
