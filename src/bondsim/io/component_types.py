@@ -29,8 +29,7 @@ def component_types() -> dict[str, type]:
     from .. import components
     from ..components import library, planar
 
-    base = (components.Component, getattr(components, "ComponentModel", None)
-            or components.Model)
+    base = (components.Component, components.ComponentModel)
     modules = {name: getattr(library, name) for name in library.__all__} | {"planar": planar}
     found: dict[str, type] = {}
     for domain, module in modules.items():

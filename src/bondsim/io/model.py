@@ -411,10 +411,10 @@ def _symbol(name: str) -> Any:
 
 
 def component_model_class() -> type:
-    """`bondsim.components.ComponentModel` (``components.Model`` before its rename)."""
-    from .. import components
+    """`bondsim.components.ComponentModel`, imported when first needed."""
+    from ..components import ComponentModel
 
-    return getattr(components, "ComponentModel", None) or components.Model
+    return ComponentModel
 
 
 def _with_defaults(system: System, values: Mapping[str, Any]) -> System:
