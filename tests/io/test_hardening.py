@@ -133,7 +133,7 @@ def test_a_directory_is_not_a_model_file(tmp_path):
 
 
 @pytest.mark.parametrize("call, expected", [
-    (lambda: bs.BondGraph.from_text(None), "text must be a str, got NoneType"),
+    (lambda: bs.BondGraph.from_text(None), "as a str, got NoneType"),
     (lambda: loads(None), "text must be a str, got NoneType"),
     (lambda: load(3), "path must be a str or path-like, got int"),
     (lambda: bs.save(bs.BondGraph(), "x.toml"), "model must be a bondsim.io.Model"),
