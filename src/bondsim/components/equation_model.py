@@ -19,7 +19,7 @@ from ..core.equations import Equation, EquationSet
 from ..core.errors import ModelError, ParseError
 from ..core.expressions import as_expression, parse_expression
 from ..core.structure import Differentiation, assemble, reduce, reduce_structure
-from ..core.symbols import derivative_symbol, t
+from ..core.symbols import derivative_symbol, free_parameters, t
 from ..core.system import System
 
 __all__ = ["EquationModel", "Sorting", "sort_equations"]
@@ -302,8 +302,8 @@ class EquationModel:
                 self.state_select[velocity] = select  # a coordinate's velocity goes with it
         taken = {*self.states, *self.variables, *self.inputs, t}
         taken |= {derivative_symbol(x) for x in self.states}
-        free = set().union(*(eq.residual.free_symbols for eq in self.equations))
-        self.params = {s: None for s in sorted(free - taken, key=lambda s: s.name)}
+        self.params = dict.fromkeys(free_parameters((eq.residual for eq in self.equations),
+                                                    taken))
         names = {s.name: s for s in self.params}
         for key, value in given_params.items():
             if key not in names:
