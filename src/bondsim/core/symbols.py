@@ -25,6 +25,7 @@ def derivative_symbol(state: sympy.Symbol) -> sympy.Symbol:
     Returns
     -------
     sympy.Symbol
+        A plain symbol named ``d<state>/dt``.
 
     Examples
     --------

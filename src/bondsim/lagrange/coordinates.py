@@ -33,6 +33,14 @@ __all__ = [
 def velocity_symbol(coordinate: sympy.Symbol) -> sympy.Symbol:
     """The symbol of a coordinate's velocity, ``<name>_dot``.
 
+    Parameters
+    ----------
+    coordinate : sympy.Symbol
+
+    Returns
+    -------
+    sympy.Symbol
+
     Examples
     --------
     >>> velocity_symbol(sympy.Symbol("theta"))
@@ -43,6 +51,16 @@ def velocity_symbol(coordinate: sympy.Symbol) -> sympy.Symbol:
 
 def plain(expr: Any) -> Any:
     """`expr` with every symbol that carries assumptions replaced by a plain one of its name.
+
+    Parameters
+    ----------
+    expr : sympy expression or number
+        Symbols with assumptions (``positive=True``) print like plain ones but are different
+        symbols; the model works with plain ones throughout.
+
+    Returns
+    -------
+    sympy.Basic
 
     Examples
     --------
@@ -59,6 +77,22 @@ def plain(expr: Any) -> Any:
 
 def as_expression(value: Any, what: str) -> sympy.Expr:
     """A parameter or expression from a name (a plain symbol), a number or a sympy expression.
+
+    Parameters
+    ----------
+    value : str, number or sympy.Expr
+        A name becomes a plain symbol; only identifiers are accepted as text.
+    what : str
+        What the value is, for the error message.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    ModelError
+        For text that is not a name, or anything else that is not a number or an expression.
 
     Examples
     --------
@@ -172,7 +206,32 @@ class Coordinates:
         )
 
     def rewrite(self, expr: Any, what: str) -> sympy.Expr:
-        """`expr` in plain symbols: functions of time and their derivatives replaced."""
+        """`expr` in plain symbols: functions of time and their derivatives replaced.
+
+        Parameters
+        ----------
+        expr : sympy.Expr or number
+            Written in the coordinates as symbols or as functions of time (``theta(t)``,
+            ``theta(t).diff(t)``), and in dependent coordinates, which are eliminated.
+        what : str
+            What the expression is (``"T"``, ``"the force on x"``), for error messages.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Raises
+        ------
+        ModelError
+            For text, a non-scalar, or a function of time that is not a coordinate or its
+            first derivative.
+
+        Examples
+        --------
+        >>> x = sympy.Function("x")(t)
+        >>> Coordinates([x]).rewrite(x.diff(t) ** 2 / 2, "T")
+        x_dot**2/2
+        """
         if isinstance(expr, str):
             raise TypeError(f"{what} must be a sympy expression or a number, got {expr!r}")
         try:
@@ -195,12 +254,36 @@ class Coordinates:
         return expr.xreplace(self._eliminate) if self._eliminate else expr
 
     def time_derivative(self, expr: sympy.Expr) -> sympy.Expr:
-        """See `time_derivative`."""
+        """d(expr)/dt for an expression of these coordinates and time (`time_derivative`).
+
+        Parameters
+        ----------
+        expr : sympy.Expr
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> Coordinates(["x"]).time_derivative(sympy.Symbol("x") ** 2)
+        2*x*x_dot
+        """
         return time_derivative(expr, self.q)
 
 
 def time_derivative(expr: sympy.Expr, coordinates: Sequence[sympy.Symbol]) -> sympy.Expr:
     """d(expr)/dt for an expression of the coordinates and time.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+    coordinates : sequence of sympy.Symbol
+        Each contributes ``d(expr)/dq * q_dot``.
+
+    Returns
+    -------
+    sympy.Expr
 
     Examples
     --------

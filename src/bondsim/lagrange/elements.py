@@ -53,7 +53,17 @@ def _speed_squared(components: Sequence[sympy.Expr], coords: Coordinates) -> sym
 
 
 class Element:
-    """Base of the builders; `term` says which argument of `lagrangian` takes it."""
+    """Base of the builders; `term` says which argument of `lagrangian` takes it.
+
+    A subclass gives one kind of term: ``"T"`` (`kinetic_energy`), ``"V"``
+    (`potential_energy`), ``"dissipation"`` (`rayleigh`) or ``"forces"``
+    (`generalized_forces`), each a method of the model's `Coordinates`.
+
+    Examples
+    --------
+    >>> PointMass("m").term, Spring("k", "x").term, Damper("b", "x").term
+    ('T', 'V', 'dissipation')
+    """
 
     term: ClassVar[str]
 
@@ -84,9 +94,27 @@ class PointMass(Element):
 
     @property
     def position(self) -> tuple[Any, Any]:
+        """The point ``(x, y)``, as given."""
         return (self.x, self.y)
 
     def kinetic_energy(self, coords: Coordinates) -> sympy.Expr:
+        """``m (x_dot² + y_dot²) / 2`` in the coordinates and their velocities.
+
+        Parameters
+        ----------
+        coords : Coordinates
+            The model's coordinates, into which the positions are rewritten.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim.lagrange.coordinates import Coordinates
+        >>> PointMass("m", x="x").kinetic_energy(Coordinates(["x"]))
+        m*x_dot**2/2
+        """
         m = as_expression(self.m, "the mass of a PointMass")
         v2 = _speed_squared(_components(self, coords, "a PointMass position"), coords)
         return m * v2 / 2
@@ -96,6 +124,15 @@ class PointMass(Element):
 class RigidBody2D(Element):
     """A body in the plane: mass `m` at ``(x, y)`` (its centre of mass), moment of inertia `J`
     about that centre, orientation `angle`; ``T = m (x_dot² + y_dot²)/2 + J angle_dot²/2``.
+
+    Parameters
+    ----------
+    m, J : number, name or sympy expression
+        Mass and moment of inertia about the centre of mass.
+    x, y : expressions of the coordinates (and time)
+        The centre of mass (default: the origin).
+    angle : expression of the coordinates (and time)
+        The orientation of the body (default: 0, a body that does not turn).
 
     Examples
     --------
@@ -115,9 +152,27 @@ class RigidBody2D(Element):
 
     @property
     def position(self) -> tuple[Any, Any]:
+        """The centre of mass ``(x, y)``, as given."""
         return (self.x, self.y)
 
     def kinetic_energy(self, coords: Coordinates) -> sympy.Expr:
+        """Translational plus rotational kinetic energy, in the coordinates and velocities.
+
+        Parameters
+        ----------
+        coords : Coordinates
+            The model's coordinates, into which the positions are rewritten.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim.lagrange.coordinates import Coordinates
+        >>> RigidBody2D("m", "J", angle="phi").kinetic_energy(Coordinates(["phi"]))
+        J*phi_dot**2/2
+        """
         m = as_expression(self.m, "the mass of a RigidBody2D")
         J = as_expression(self.J, "the inertia of a RigidBody2D")
         v2 = _speed_squared(_components(self, coords, "a RigidBody2D position"), coords)
@@ -131,6 +186,15 @@ class Spring(Element):
 
     ``V = k (d - length)² / 2`` with d the signed stretch ``a - b`` for scalar positions (a
     translational or torsional spring) and the distance ``|a - b|`` for planar points.
+
+    Parameters
+    ----------
+    k : number, name or sympy expression
+        Stiffness.
+    a, b : position, pair (x, y), PointMass or RigidBody2D
+        The ends (`b` defaults to the origin).
+    length : number, name or sympy expression
+        The unstretched length (default 0).
 
     Examples
     --------
@@ -147,6 +211,28 @@ class Spring(Element):
     term: ClassVar[str] = "V"
 
     def potential_energy(self, coords: Coordinates) -> sympy.Expr:
+        """``V = k (d - length)² / 2`` in the coordinates.
+
+        Parameters
+        ----------
+        coords : Coordinates
+            The model's coordinates, into which the positions are rewritten.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Raises
+        ------
+        ModelError
+            When one end is a scalar position and the other a planar point.
+
+        Examples
+        --------
+        >>> from bondsim.lagrange.coordinates import Coordinates
+        >>> Spring("k", "x", length="L").potential_energy(Coordinates(["x"]))
+        k*(-L + x)**2/2
+        """
         k = as_expression(self.k, "a spring stiffness")
         length = as_expression(self.length, "a spring length")
         d = _difference(self.a, self.b, coords, "a Spring")
@@ -166,6 +252,13 @@ class Damper(Element):
     For planar points it resists the whole relative velocity, not only its component along the
     line between them.
 
+    Parameters
+    ----------
+    c : number, name or sympy expression
+        Damping coefficient.
+    a, b : position, pair (x, y), PointMass or RigidBody2D
+        The ends (`b` defaults to ground, at rest).
+
     Examples
     --------
     >>> from bondsim.lagrange import lagrangian
@@ -180,6 +273,23 @@ class Damper(Element):
     term: ClassVar[str] = "dissipation"
 
     def rayleigh(self, coords: Coordinates) -> sympy.Expr:
+        """The Rayleigh dissipation function ``c |v_a - v_b|² / 2``.
+
+        Parameters
+        ----------
+        coords : Coordinates
+            The model's coordinates, into which the positions are rewritten.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim.lagrange.coordinates import Coordinates
+        >>> Damper("b", "x").rayleigh(Coordinates(["x"]))
+        b*x_dot**2/2
+        """
         c = as_expression(self.c, "a damping coefficient")
         d = _difference(self.a, self.b, coords, "a Damper")
         return c * _speed_squared(d, coords) / 2
@@ -191,6 +301,13 @@ class Force(Element):
 
     Its generalized forces are ``Q_j = F · dp/dq_j`` (the Jacobian transpose). The force may
     contain inputs and any of the model's variables.
+
+    Parameters
+    ----------
+    value : expression, or pair of expressions
+        The force: a scalar along a scalar position, or ``(Fx, Fy)`` in the plane.
+    at : position, pair (x, y), PointMass or RigidBody2D
+        Where it acts.
 
     Examples
     --------
@@ -205,6 +322,30 @@ class Force(Element):
     term: ClassVar[str] = "forces"
 
     def generalized_forces(self, coords: Coordinates) -> list[sympy.Expr]:
+        """The generalized forces ``Q_j = F · dp/dq_j``, one per coordinate.
+
+        Parameters
+        ----------
+        coords : Coordinates
+            The model's coordinates, into which the positions are rewritten.
+
+        Returns
+        -------
+        list of sympy.Expr
+
+        Raises
+        ------
+        ModelError
+            When the force and its point have different numbers of components.
+
+        Examples
+        --------
+        >>> from bondsim.lagrange.coordinates import Coordinates
+        >>> theta = sympy.Symbol("theta")
+        >>> Force(("F", 0), (sympy.cos(theta), sympy.sin(theta))).generalized_forces(
+        ...     Coordinates([theta]))
+        [-F*sin(theta)]
+        """
         point = _components(self.at, coords, "the point of a Force")
         values = self.value if isinstance(self.value, (tuple, list)) else (self.value,)
         if len(values) != len(point):
@@ -219,6 +360,13 @@ class Force(Element):
 @dataclass(frozen=True)
 class Torque(Element):
     """A torque on an angle (an expression of the coordinates, or a `RigidBody2D`'s angle).
+
+    Parameters
+    ----------
+    value : number, name or sympy expression
+        The torque; may contain inputs.
+    angle : expression of the coordinates, or RigidBody2D
+        The angle it acts on.
 
     Examples
     --------
@@ -235,6 +383,24 @@ class Torque(Element):
     term: ClassVar[str] = "forces"
 
     def generalized_forces(self, coords: Coordinates) -> list[sympy.Expr]:
+        """The generalized forces ``Q_j = tau * d(angle)/dq_j``, one per coordinate.
+
+        Parameters
+        ----------
+        coords : Coordinates
+            The model's coordinates, into which the positions are rewritten.
+
+        Returns
+        -------
+        list of sympy.Expr
+
+        Examples
+        --------
+        >>> from bondsim.lagrange.coordinates import Coordinates
+        >>> a, b = sympy.symbols("a b")
+        >>> Torque("tau", a + b).generalized_forces(Coordinates([a, b]))
+        [tau, tau]
+        """
         angle = self.angle.angle if isinstance(self.angle, RigidBody2D) else self.angle
         angle = coords.rewrite(as_expression(angle, "a torque's angle"), "a torque's angle")
         tau = coords.rewrite(as_expression(self.value, "a torque"), "a torque")
@@ -243,7 +409,21 @@ class Torque(Element):
 
 @dataclass(frozen=True)
 class Gravity(Element):
-    """Uniform gravity `g` on bodies: ``V = -Σ m g (direction · position)``; see `gravity`."""
+    """Uniform gravity `g` on bodies: ``V = -Σ m g (direction · position)``; see `gravity`.
+
+    Parameters
+    ----------
+    bodies : tuple of PointMass or RigidBody2D
+    g : number, name or sympy expression
+        The gravitational acceleration (default: the parameter ``g``).
+    direction : pair
+        Unit vector of gravity (default: down, -y).
+
+    Examples
+    --------
+    >>> Gravity((PointMass("m", y="h"),)).g
+    'g'
+    """
 
     bodies: tuple[Any, ...]
     g: Any = "g"
@@ -251,6 +431,28 @@ class Gravity(Element):
     term: ClassVar[str] = "V"
 
     def potential_energy(self, coords: Coordinates) -> sympy.Expr:
+        """``V = -Σ m g (direction · position)`` over the bodies.
+
+        Parameters
+        ----------
+        coords : Coordinates
+            The model's coordinates, into which the positions are rewritten.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Raises
+        ------
+        ModelError
+            For a body that is not a PointMass or a RigidBody2D.
+
+        Examples
+        --------
+        >>> from bondsim.lagrange.coordinates import Coordinates
+        >>> Gravity((PointMass("m", y="h"),)).potential_energy(Coordinates(["h"]))
+        g*h*m
+        """
         g = as_expression(self.g, "the gravitational acceleration")
         total = sympy.Integer(0)
         for body in self.bodies:

@@ -44,6 +44,16 @@ class PortHamiltonian:
         Input matrix.
     gradient : sympy.Matrix
         ``dH/dx``.
+
+    Examples
+    --------
+    >>> x, m, k, F = sympy.symbols("x m k F")
+    >>> ph = LagrangianModel([x], T=m * sympy.Symbol("x_dot")**2 / 2, V=k * x**2 / 2,
+    ...                      forces={x: F}, inputs=["F"]).to_hamiltonian().port_hamiltonian()
+    >>> ph.states, ph.J
+    ((x, p_x), Matrix([
+    [ 0, 1],
+    [-1, 0]]))
     """
 
     states: tuple[sympy.Symbol, ...]
@@ -61,6 +71,17 @@ class PortHamiltonian:
 
     def system(self, name: str | None = None) -> System:
         """The model as a `System`, with outputs ``y_<input>`` = `output`.
+
+        Parameters
+        ----------
+        name : str, optional
+            The System's name.
+
+        Returns
+        -------
+        System
+            Its energy terms: the stored ``H``, the power supplied through the inputs and the
+            power ``dH/dx^T R dH/dx`` dissipated.
 
         Examples
         --------
@@ -167,6 +188,22 @@ class HamiltonianModel:
             ``mass_matrix`` keeps the velocities ``<q>_dot`` as algebraic variables (simulate
             with IDA); ``auto`` solves them symbolically when that stays small.
         name : str, optional
+
+        Returns
+        -------
+        System
+
+        Raises
+        ------
+        ModelError
+            For an unknown `form`.
+
+        Examples
+        --------
+        >>> x, m, k = sympy.symbols("x m k")
+        >>> model = LagrangianModel([x], T=m * sympy.Symbol("x_dot")**2 / 2, V=k * x**2 / 2)
+        >>> model.to_hamiltonian().system().f.T
+        Matrix([[p_x/m, -k*x]])
         """
         if form not in ("auto", "explicit", "mass_matrix"):
             raise ModelError(f"unknown form {form!r}; use 'auto', 'explicit' or 'mass_matrix'")
@@ -211,6 +248,17 @@ class HamiltonianModel:
         ModelError
             For forces that are not of that form, explicit time dependence, or velocities that
             cannot be solved symbolically from the momenta.
+
+        Examples
+        --------
+        >>> x, m, b, F = sympy.symbols("x m b F")
+        >>> v = sympy.Symbol("x_dot")
+        >>> ph = LagrangianModel([x], T=m * v**2 / 2, dissipation=b * v**2 / 2,
+        ...                      forces={x: F}, inputs=["F"]).to_hamiltonian().port_hamiltonian()
+        >>> ph.R
+        Matrix([
+        [0, 0],
+        [0, b]])
         """
         model = self.lagrangian_model
         if model.lagrangian.has(t) or model.generalized_forces.has(t):
@@ -252,6 +300,16 @@ def to_hamiltonian(model: LagrangianModel) -> HamiltonianModel:
 
     Given a `System` from `lagrangian` (states ``[q..., q_dot...]`` and its kinetic energy),
     returns that System in canonical coordinates ``[q..., p_q...]`` instead.
+
+    Parameters
+    ----------
+    model : LagrangianModel or System
+        The Lagrangian model, or a System made by `lagrangian`.
+
+    Returns
+    -------
+    HamiltonianModel or System
+        A `HamiltonianModel` for a `LagrangianModel`; a System for a System.
 
     Examples
     --------
@@ -309,6 +367,28 @@ def hamiltonian(
     """Hamilton's equations of a mechanical model as a `System`, states ``[q..., p_q...]``.
 
     The arguments are those of `lagrangian`; the energy audit terms are filled with ``H``.
+
+    Parameters
+    ----------
+    coordinates : sequence
+        The generalized coordinates (names, symbols or functions of time).
+    T, V, L : expression or builders, optional
+        Kinetic and potential energy, or the Lagrangian ``L = T - V`` itself.
+    dissipation : expression or builders, optional
+        Rayleigh dissipation function.
+    forces : mapping or builders, optional
+        Generalized forces.
+    inputs : sequence of str, optional
+        Input names used in the forces.
+    params : mapping, optional
+        Parameter defaults.
+    constraints : mapping, optional
+        Dependent coordinates eliminated by holonomic constraints.
+
+    Returns
+    -------
+    System
+        States ``[q..., p_q...]``.
 
     Examples
     --------

@@ -105,6 +105,12 @@ class Singularities:
         periodic solutions are listed once per period).
     complete : bool
         False when sympy could not solve the equation; `determinant` is still exact.
+
+    Examples
+    --------
+    >>> q = sympy.Symbol("q")
+    >>> singular_configurations(sympy.Matrix([[sympy.cos(q)]]), [q]).configurations
+    ({q: pi/2}, {q: 3*pi/2})
     """
 
     determinant: sympy.Expr
@@ -114,6 +120,17 @@ class Singularities:
 
 def singular_configurations(J: sympy.MatrixBase, coordinates: Sequence[Any]) -> Singularities:
     """The configurations where the Jacobian `J` is singular, symbolically where possible.
+
+    Parameters
+    ----------
+    J : sympy.Matrix
+        A Jacobian of task-space positions with respect to the coordinates (`jacobian`).
+    coordinates : sequence
+        The coordinates to solve for.
+
+    Returns
+    -------
+    Singularities
 
     Examples
     --------
@@ -146,6 +163,22 @@ def singular_configurations(J: sympy.MatrixBase, coordinates: Sequence[Any]) -> 
 def joint_space_inertia(J: sympy.MatrixBase, M: Any) -> sympy.Matrix:
     """``J^T M J``: a task-space inertia `M` (matrix or scalar) seen by the coordinates.
 
+    Parameters
+    ----------
+    J : sympy.Matrix
+        The Jacobian of the task-space point (`jacobian`).
+    M : sympy.Matrix, number, name or expression
+        The task-space inertia; a scalar is ``M * I``.
+
+    Returns
+    -------
+    sympy.Matrix
+
+    Raises
+    ------
+    ModelError
+        When `M` does not match the rows of `J`.
+
     Examples
     --------
     >>> q, m, l = sympy.symbols("q m l")
@@ -159,6 +192,22 @@ def joint_space_inertia(J: sympy.MatrixBase, M: Any) -> sympy.Matrix:
 def joint_space_stiffness(J: sympy.MatrixBase, K: Any) -> sympy.Matrix:
     """``J^T K J``: a task-space stiffness `K` seen by the coordinates (the geometric
     stiffness of the preload is not included).
+
+    Parameters
+    ----------
+    J : sympy.Matrix
+        The Jacobian of the task-space point (`jacobian`).
+    K : sympy.Matrix, number, name or expression
+        The task-space stiffness; a scalar is ``K * I``.
+
+    Returns
+    -------
+    sympy.Matrix
+
+    Raises
+    ------
+    ModelError
+        When `K` does not match the rows of `J`.
 
     Examples
     --------

@@ -68,6 +68,17 @@ def solve_mass_matrix(M: sympy.Matrix, rhs: sympy.Matrix) -> sympy.Matrix | None
     explodes already at three coordinates), and an entry is cancelled to lowest terms only
     while it is small. A solution with more than `BLOWUP_OPS` operations is refused.
 
+    Parameters
+    ----------
+    M : sympy.Matrix
+        The square, symmetric mass matrix.
+    rhs : sympy.Matrix
+        A column with a row per coordinate (the forcing).
+
+    Returns
+    -------
+    sympy.Matrix or None
+
     Examples
     --------
     >>> a, b, m = sympy.symbols("a b m")
@@ -460,7 +471,19 @@ class LagrangianModel:
 
     def explicit_accelerations(self) -> sympy.Matrix | None:
         """``q'' = M^-1 forcing`` solved symbolically, or None where that would blow up (see
-        `solve_mass_matrix`)."""
+        `solve_mass_matrix`).
+
+        Returns
+        -------
+        sympy.Matrix or None
+
+        Examples
+        --------
+        >>> x, m, k = sympy.symbols("x m k")
+        >>> LagrangianModel([x], T=m * sympy.Symbol("x_dot")**2 / 2, V=k * x**2 / 2
+        ...                 ).explicit_accelerations()
+        Matrix([[-k*x/m]])
+        """
         return self._explicit
 
     # -- energy and the System ---------------------------------------------------------------
@@ -507,10 +530,17 @@ class LagrangianModel:
             ``mass_matrix``: ``q''`` kept as algebraic variables ``<q>_ddot`` with the
             residuals ``M q'' - forcing`` (simulate with IDA); ``auto`` chooses explicit when
             `solve_mass_matrix` succeeds.
+        name : str, optional
+            The System's name (default: the model's).
 
         Returns
         -------
         System
+
+        Raises
+        ------
+        ModelError
+            For an unknown `form`.
 
         Examples
         --------
@@ -592,7 +622,18 @@ class LagrangianModel:
         return exprs, names
 
     def to_hamiltonian(self):
-        """The same model in canonical coordinates; see `HamiltonianModel`."""
+        """The same model in canonical coordinates; see `HamiltonianModel`.
+
+        Returns
+        -------
+        HamiltonianModel
+
+        Examples
+        --------
+        >>> x, m = sympy.symbols("x m")
+        >>> LagrangianModel([x], T=m * sympy.Symbol("x_dot")**2 / 2).to_hamiltonian().H
+        p_x**2/(2*m)
+        """
         from .hamilton import HamiltonianModel
 
         return HamiltonianModel(self)
@@ -622,6 +663,26 @@ def lagrangian(
 
     States are ``[q1, ..., qn, q1_dot, ..., qn_dot]``. The arguments are those of
     `LagrangianModel`, which also gives the mass matrix, Coriolis and gravity terms apart.
+
+    Parameters
+    ----------
+    coordinates : sequence
+        The generalized coordinates (names, symbols or functions of time such as
+        ``theta(t)``).
+    T, V : expression or builders, optional
+        Kinetic and potential energy (expressions, or `PointMass`, `Spring`, `gravity`, ...).
+    L : expression, optional
+        The Lagrangian itself, instead of `T` and `V`.
+    dissipation : expression or builders, optional
+        Rayleigh dissipation function (or `Damper` builders).
+    forces : mapping or builders, optional
+        Generalized forces, coordinate -> force (or `Force`, `Torque` builders).
+    inputs : sequence of str, optional
+        Input names used in the forces.
+    params : mapping, optional
+        Parameter defaults.
+    constraints : mapping, optional
+        Dependent coordinates eliminated by holonomic constraints.
 
     Returns
     -------

@@ -66,6 +66,12 @@ class Spring(_LineForce):
 class Damper(_LineForce):
     """A linear damper ``f = d*der(s)`` between the frame origins.
 
+    Parameters
+    ----------
+    name : str
+    d : float, default 1
+        Damping coefficient, >= 0.
+
     Examples
     --------
     >>> Damper("b", d=0.5).selection
@@ -83,6 +89,16 @@ class Damper(_LineForce):
 
 class SpringDamper(_LineForce):
     """A spring and a damper in parallel: ``f = c*(s - s_unstretched) + d*der(s)``.
+
+    Parameters
+    ----------
+    name : str
+    c : float, default 1
+        Stiffness, >= 0.
+    d : float, default 1
+        Damping coefficient, >= 0.
+    s_unstretched : float, default 0
+        Length at zero force, >= 0.
 
     Examples
     --------

@@ -110,6 +110,14 @@ class Fixed(Component):
     equations as they are (a fixed frame's place is structural); text such as ``y="h"``
     keeps a parameter.
 
+    Parameters
+    ----------
+    name : str
+    x, y : float or str, default 0
+        The origin, in world coordinates.
+    phi : float or str, default 0
+        The angle of the frame.
+
     Examples
     --------
     >>> [str(eq) for eq in Fixed("ground", x=1.0, phi="phi0").equations]

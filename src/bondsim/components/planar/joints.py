@@ -25,6 +25,8 @@ class Revolute(Component):
     ----------
     name : str
     use_flange : bool, default False
+    **values
+        None: a revolute joint has no parameters (any keyword is a `ModelError`).
 
     Examples
     --------

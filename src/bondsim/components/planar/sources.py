@@ -15,6 +15,14 @@ class WorldForce(Component):
     ``0`` for what is absent. Supplied power: the force times the velocity of the frame's
     origin plus the torque times its angular velocity.
 
+    Parameters
+    ----------
+    name : str
+    fx, fy : float, str or None
+        The force in world coordinates; None (default) makes it an input.
+    tau : float, str or None
+        The torque; None (default) makes it an input.
+
     Examples
     --------
     >>> WorldForce("push", fy=0.0, tau=0.0).values
@@ -33,6 +41,12 @@ class WorldForce(Component):
 
 class Torque(Component):
     """A torque ``tau`` acting on ``frame_b``, an input named after the source unless given.
+
+    Parameters
+    ----------
+    name : str
+    tau : float, str or None
+        The torque; None (default) makes it the input ``<name>``.
 
     Examples
     --------
