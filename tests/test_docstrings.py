@@ -20,6 +20,7 @@ module that defines it, in one assertion that lists them all.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import inspect
 import pkgutil
@@ -148,7 +149,7 @@ def public_objects() -> dict[str, object]:
     for module in public_modules():
         for name in getattr(module, "__all__", ()):
             obj = getattr(module, name, None)
-            if not (inspect.isfunction(obj) or inspect.isclass(obj)):
+            if not (inspect.isfunction(inspect.unwrap(obj)) or inspect.isclass(obj)):
                 continue
             if not _defined_in_bondsim(obj) or id(obj) in seen:
                 continue
@@ -168,12 +169,13 @@ def _class_offences(key: str, cls: type) -> Iterator[tuple[str, list[str]]]:
         if name.startswith("_"):
             continue
         where = f"{key}.{name}"
-        if isinstance(member, property):
+        if isinstance(member, (property, functools.cached_property)):
             doc = inspect.getdoc(member)
             yield where, [] if doc and doc.strip() else ["no docstring"]
             continue
         drop_first = not isinstance(member, staticmethod)
         func = member.__func__ if isinstance(member, (staticmethod, classmethod)) else member
+        func = inspect.unwrap(func)
         if not inspect.isfunction(func):
             continue
         if not func.__doc__ and inspect.getdoc(getattr(cls, name)):
@@ -188,7 +190,8 @@ def offences() -> dict[str, list[str]]:
         if inspect.isclass(obj):
             found = dict(_class_offences(key, obj))
         else:
-            found = {key: problems(inspect.getdoc(obj), arguments(obj, drop_first=False))}
+            found = {key: problems(inspect.getdoc(obj), arguments(inspect.unwrap(obj),
+                                                                  drop_first=False))}
         report.update({where: what for where, what in found.items() if what})
     return report
 

@@ -4,7 +4,8 @@
 - unset or ``ci``: a fixed seed (``derandomize``), few examples per test, so the whole layer
   runs in about a minute on two cores; the same inputs every run.
 - ``long``: many examples from a random seed, for a run on demand
-  (``BONDSIM_FUZZ=long python -m pytest tests/fuzz``).
+  (``BONDSIM_FUZZ=long python -m pytest tests/fuzz``); ``BONDSIM_FUZZ_EXAMPLES=n`` sets the
+  number of examples per test for either profile.
 
 Every test applies `FUZZ`, the chosen profile, with its own decorator, so the settings of the
 other property tests are left alone. Each example must answer within `DEADLINE_MS`
@@ -34,11 +35,16 @@ settings.register_profile("bondsim-fuzz-ci", max_examples=25, derandomize=True, 
 settings.register_profile("bondsim-fuzz-long", max_examples=2000, derandomize=False,
                           **_COMMON)
 PROFILE = "bondsim-fuzz-long" if os.environ.get("BONDSIM_FUZZ") == "long" else "bondsim-fuzz-ci"
+# BONDSIM_FUZZ_EXAMPLES=n overrides the profile's number of examples per test.
+EXAMPLES = int(os.environ.get("BONDSIM_FUZZ_EXAMPLES", "0")) or None
 
 
 def FUZZ(test):  # noqa: N802 - reads as a decorator, like hypothesis' own `settings`
     """Apply the chosen fuzz profile to `test`."""
-    return settings(settings.get_profile(PROFILE))(test)
+    chosen = settings(settings.get_profile(PROFILE))
+    if EXAMPLES:
+        chosen = settings(chosen, max_examples=EXAMPLES)
+    return chosen(test)
 
 
 @pytest.fixture(autouse=True, scope="session")
