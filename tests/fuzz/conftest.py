@@ -7,7 +7,8 @@
   (``BONDSIM_FUZZ=long python -m pytest tests/fuzz``); ``BONDSIM_FUZZ_EXAMPLES=n`` sets the
   number of examples per test for either profile.
 
-Every test applies `FUZZ`, the chosen profile, with its own decorator, so the settings of the
+Every test applies `FUZZ` (or `FUZZ_SLOW`, fewer examples, for tests that derive and simulate
+a model in every example), the chosen profile, with its own decorator, so the settings of the
 other property tests are left alone. Each example must answer within `DEADLINE_MS`
 (hypothesis' ``deadline``) and is interrupted after `strategies.HANG_SECONDS`.
 """
@@ -39,12 +40,19 @@ PROFILE = "bondsim-fuzz-long" if os.environ.get("BONDSIM_FUZZ") == "long" else "
 EXAMPLES = int(os.environ.get("BONDSIM_FUZZ_EXAMPLES", "0")) or None
 
 
-def FUZZ(test):  # noqa: N802 - reads as a decorator, like hypothesis' own `settings`
-    """Apply the chosen fuzz profile to `test`."""
-    chosen = settings(settings.get_profile(PROFILE))
-    if EXAMPLES:
-        chosen = settings(chosen, max_examples=EXAMPLES)
-    return chosen(test)
+def _profile(share: float):
+    def apply(test):
+        chosen = settings(settings.get_profile(PROFILE))
+        examples = EXAMPLES or max(1, round(chosen.max_examples * share))
+        return settings(chosen, max_examples=examples)(test)
+
+    return apply
+
+
+#: Apply the chosen fuzz profile to a test.
+FUZZ = _profile(1.0)
+#: The same for a test whose every example derives and simulates a model: fewer examples.
+FUZZ_SLOW = _profile(0.4)
 
 
 @pytest.fixture(autouse=True, scope="session")

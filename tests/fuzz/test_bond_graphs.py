@@ -8,14 +8,14 @@ store and a successful, finite run.
 from __future__ import annotations
 
 import numpy as np
-from conftest import FUZZ
+from conftest import FUZZ_SLOW
 from hypothesis import given
 from strategies import outcome, time_limit, valid_bond_graphs
 
 import bondsim as bs
 
 
-@FUZZ
+@FUZZ_SLOW
 @given(valid_bond_graphs())
 def test_valid_graph_derives_and_simulates(case):
     text, params = case

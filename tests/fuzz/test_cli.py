@@ -8,7 +8,7 @@ import io
 import os
 from pathlib import Path
 
-from conftest import FUZZ
+from conftest import FUZZ_SLOW
 from hypothesis import given
 from hypothesis import strategies as st
 from strategies import MARKER, PAYLOADS, time_limit
@@ -24,7 +24,7 @@ OPTIONS = ["--latex", "--listing", "--numeric", "--at", "x=1", "R=nan", "--t-end
            "--engine", "layered", "--debug", "-o", "--", ""]
 
 
-@FUZZ
+@FUZZ_SLOW
 @given(st.sampled_from(COMMANDS), st.lists(st.sampled_from(FILES), max_size=1),
        st.lists(st.sampled_from(OPTIONS), max_size=4))
 def test_command_line_exits_with_a_code(command, files, options):
