@@ -11,6 +11,7 @@ from strategies import ANYTHING, NUMBERLIKE, PAYLOADS, expressions, outcome
 
 import bondsim as bs
 from bondsim import signals
+from bondsim.core.expressions import parse_expression
 
 RC = bs.BondGraph.from_text("Se:E -> 1:a\n1:a -> R:R\n1:a -> C:C").state_equations()
 TIMES = st.one_of(
@@ -64,9 +65,13 @@ def test_transfer_function_system(num, den):
        st.fixed_dictionaries({}, optional={"input": ANYTHING, "output": ANYTHING,
                                            "name": ANYTHING}))
 def test_controller_constructors(name, args, keywords):
+    """Gains given as text go through the one expression parser: what it refuses, a
+    constructor refuses too (instead of making a symbol of any string)."""
     from bondsim import control
 
-    outcome(getattr(control, name), *args, **keywords)
+    unreadable = [a for a in args if isinstance(a, str) and outcome(parse_expression, a) is None]
+    made = outcome(getattr(control, name), *args, **keywords)
+    assert not (made is not None and unreadable), f"{name} accepted the gain text {unreadable}"
 
 
 @FUZZ
