@@ -4,10 +4,9 @@ constructors and `EquationModel` equations."""
 from __future__ import annotations
 
 import numpy as np
-from conftest import FUZZ
+from bondsim_fuzz import ANYTHING, FUZZ, NUMBERLIKE, PAYLOADS, expressions, outcome
 from hypothesis import given
 from hypothesis import strategies as st
-from strategies import ANYTHING, NUMBERLIKE, PAYLOADS, expressions, outcome
 
 import bondsim as bs
 from bondsim import signals

@@ -1,4 +1,4 @@
-"""Random small valid bond graphs (see `strategies.valid_bond_graphs`) must derive and simulate.
+"""Random small valid bond graphs (see `bondsim_fuzz.valid_bond_graphs`) must derive and simulate.
 
 The energy balance of random passive networks is checked in tests/bondgraph/test_properties.py;
 here every valid graph, linear or not, written as text, must give a System with a state per
@@ -8,9 +8,8 @@ store and a successful, finite run.
 from __future__ import annotations
 
 import numpy as np
-from conftest import FUZZ_SLOW
+from bondsim_fuzz import FUZZ_SLOW, outcome, time_limit, valid_bond_graphs
 from hypothesis import given
-from strategies import outcome, time_limit, valid_bond_graphs
 
 import bondsim as bs
 

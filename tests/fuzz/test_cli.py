@@ -8,10 +8,9 @@ import io
 import os
 from pathlib import Path
 
-from conftest import FUZZ_SLOW
+from bondsim_fuzz import FUZZ_SLOW, MARKER, PAYLOADS, time_limit
 from hypothesis import given
 from hypothesis import strategies as st
-from strategies import MARKER, PAYLOADS, time_limit
 
 from bondsim.cli import main
 

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import pytest
-from conftest import FUZZ
+from bondsim_fuzz import FUZZ, outcome, toml_documents
 from hypothesis import given
 from hypothesis import strategies as st
-from strategies import outcome, toml_documents
 
 import bondsim as bs
 from bondsim.core.errors import BondsimError

@@ -1,16 +1,15 @@
 """Fuzzing the text readers: bond-list text, expressions and signal texts.
 
 For every input: a bondsim error or a `TypeError`, or a valid result; nothing executed; an
-answer within the deadline; no NaN in a result (see `strategies.outcome`).
+answer within the deadline; no NaN in a result (see `bondsim_fuzz.outcome`).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from conftest import FUZZ
+from bondsim_fuzz import FUZZ, bond_list_texts, expressions, outcome, signal_texts
 from hypothesis import given
 from hypothesis import strategies as st
-from strategies import bond_list_texts, expressions, outcome, signal_texts
 
 import bondsim as bs
 from bondsim.core.expressions import parse_expression

@@ -24,9 +24,33 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from bondsim.core.errors import BondsimError
+
+PROFILES = {"ci": "bondsim-fuzz-ci", "long": "bondsim-fuzz-long"}  # registered in conftest.py
+PROFILE = PROFILES["long" if os.environ.get("BONDSIM_FUZZ") == "long" else "ci"]
+# BONDSIM_FUZZ_EXAMPLES=n overrides the profile's number of examples per test.
+EXAMPLES = int(os.environ.get("BONDSIM_FUZZ_EXAMPLES", "0")) or None
+
+
+def _profile(share: float):
+    """A decorator applying the chosen profile with `share` of its examples."""
+
+    def apply(test):
+        chosen = settings(settings.get_profile(PROFILE))
+        examples = EXAMPLES or max(1, round(chosen.max_examples * share))
+        return settings(chosen, max_examples=examples)(test)
+
+    return apply
+
+
+#: Apply the chosen fuzz profile to a test.
+FUZZ = _profile(1.0)
+#: The same for a test whose every example derives and simulates a model: fewer examples.
+FUZZ_SLOW = _profile(0.4)
+
 
 # A file only code run from the input would create (one per test process).
 MARKER = Path(tempfile.gettempdir()) / f"bondsim-fuzz-{os.getpid()}.marker"
