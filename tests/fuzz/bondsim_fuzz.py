@@ -107,6 +107,22 @@ def assert_no_nan(result: Any) -> None:
             assert not np.isnan(data).any(), f"a successful result holds NaN in .{field}"
 
 
+SIGNAL_TIMES = np.array([0.0, 0.5, 1.0, 2.0, 10.0])
+
+
+def assert_finite_where_accepted(signal: Any, what: str) -> None:
+    """A signal that `check_span` accepts for a run over [0, 10] has no NaN there (one it
+    refuses is stopped before a run starts)."""
+    from bondsim.simulate.signals import check_span
+
+    end = float(SIGNAL_TIMES[-1])
+    accepted = outcome(lambda: check_span(signal, 0.0, end, "u") or True)
+    values = outcome(signal, SIGNAL_TIMES)
+    if accepted and values is not None:
+        assert np.shape(values) == SIGNAL_TIMES.shape
+        assert not np.isnan(values).any(), f"{what} evaluates to NaN on a span it accepts"
+
+
 # --- pieces of text ------------------------------------------------------------------------------
 
 _M = str(MARKER)

@@ -4,7 +4,15 @@ constructors and `EquationModel` equations."""
 from __future__ import annotations
 
 import numpy as np
-from bondsim_fuzz import ANYTHING, FUZZ, NUMBERLIKE, PAYLOADS, expressions, outcome
+from bondsim_fuzz import (
+    ANYTHING,
+    FUZZ,
+    NUMBERLIKE,
+    PAYLOADS,
+    assert_finite_where_accepted,
+    expressions,
+    outcome,
+)
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -44,9 +52,7 @@ def test_simulate_arguments(t, x0, inputs, params, options):
 def test_signal_constructors(name, args):
     signal = outcome(getattr(signals, name), *args)
     if signal is not None:
-        values = outcome(signal, np.array([0.0, 0.5, 1.0]))
-        if values is not None:
-            assert not np.isnan(values).any(), f"{name}{tuple(args)} evaluates to NaN"
+        assert_finite_where_accepted(signal, f"{name}{tuple(args)}")
 
 
 @FUZZ

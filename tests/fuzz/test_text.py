@@ -6,16 +6,20 @@ answer within the deadline; no NaN in a result (see `bondsim_fuzz.outcome`).
 
 from __future__ import annotations
 
-import numpy as np
-from bondsim_fuzz import FUZZ, bond_list_texts, expressions, outcome, signal_texts
+from bondsim_fuzz import (
+    FUZZ,
+    assert_finite_where_accepted,
+    bond_list_texts,
+    expressions,
+    outcome,
+    signal_texts,
+)
 from hypothesis import given
 from hypothesis import strategies as st
 
 import bondsim as bs
 from bondsim.core.expressions import parse_expression
 from bondsim.signals import parse_signal
-
-TIMES = np.array([0.0, 0.5, 1.0, 2.0, 10.0])
 
 
 @FUZZ
@@ -45,8 +49,6 @@ def test_bond_list_reader_refuses_what_is_not_text(value):
 def test_signal_text_is_read_or_refused(text):
     signal = outcome(parse_signal, text)
     if signal is not None:
-        values = outcome(signal, TIMES)
-        if values is not None:
-            assert np.shape(values) == TIMES.shape
-            assert not np.isnan(values).any(), f"{text!r} evaluates to NaN"
         assert outcome(parse_signal, repr(signal)) == signal
+        assert_finite_where_accepted(signal, text)
+
