@@ -91,7 +91,10 @@ def arguments(func: Callable, *, drop_first: bool) -> list[str]:
 
 
 def constructor_arguments(cls: type) -> list[str]:
-    """Arguments of calling `cls`, or none when its constructor is inherited from a builtin."""
+    """Arguments of calling `cls`, or none when its constructor is inherited from a builtin
+    (or it is a `typing.Protocol`, which is not instantiated)."""
+    if getattr(cls, "_is_protocol", False):
+        return []
     own = [
         getattr(cls, special) for special in ("__init__", "__new__")
         if inspect.isfunction(getattr(cls, special, None))
@@ -159,6 +162,11 @@ def public_objects() -> dict[str, object]:
     return objects
 
 
+def _documented_in_a_base(cls: type, name: str) -> bool:
+    return any(name in vars(base) and inspect.getdoc(vars(base)[name])
+               for base in cls.__mro__[1:])
+
+
 def _class_offences(key: str, cls: type) -> Iterator[tuple[str, list[str]]]:
     init = cls.__dict__.get("__init__")
     init_doc = init.__doc__ if inspect.isfunction(init) else None
@@ -178,7 +186,7 @@ def _class_offences(key: str, cls: type) -> Iterator[tuple[str, list[str]]]:
         func = inspect.unwrap(func)
         if not inspect.isfunction(func):
             continue
-        if not func.__doc__ and inspect.getdoc(getattr(cls, name)):
+        if not func.__doc__ and _documented_in_a_base(cls, name):
             continue  # an override reads its base's docstring, which is checked where it is
         yield where, problems(inspect.getdoc(func), arguments(func, drop_first=drop_first))
 
@@ -291,7 +299,18 @@ def test_checker_takes_constructor_arguments_from_the_class():
         x: float
         y: float = 0.0
 
+    class Mapping(dict):
+        """A mapping that refuses changes."""
+
+        def _refuse(self, *args):
+            raise TypeError("read-only")
+
+        clear = _refuse
+
     assert constructor_arguments(Plain) == []
+    assert dict(_class_offences("Mapping", Mapping))["Mapping"] == [
+        "no Examples section with a doctest"]
+    assert "Mapping.clear" not in dict(_class_offences("Mapping", Mapping))
     assert constructor_arguments(Point) == ["x", "y"]
     keywords = "Make.\n\nParameters\n----------\nname : str\nc : float\n"
     assert problems(keywords, ["name", "**values"], needs_example=False) == []
