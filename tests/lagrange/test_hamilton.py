@@ -112,3 +112,13 @@ def test_system_to_hamiltonian_of_the_double_pendulum_matches_hamiltons_equation
              l: 0.8, g: 9.81}
     for a, c in zip(canonical.f, direct.f):
         assert float(a.xreplace(point)) == pytest.approx(float(c.xreplace(point)), rel=1e-10)
+
+
+def test_port_hamiltonian_of_a_model_without_inputs_has_an_empty_input_matrix():
+    """An undriven oscillator: J the symplectic matrix, R = 0, g with no columns."""
+    x, m, k = sp.symbols("x m k")
+    ph = LagrangianModel([x], T=m * sp.Symbol("x_dot") ** 2 / 2,
+                         V=k * x**2 / 2).to_hamiltonian().port_hamiltonian()
+    assert ph.J == sp.Matrix([[0, 1], [-1, 0]]) and ph.R == sp.zeros(2, 2)
+    assert ph.g.shape == (2, 0)
+    assert list(ph.system().f) == [sp.Symbol("p_x") / m, -k * x]

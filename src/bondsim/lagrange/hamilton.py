@@ -72,10 +72,11 @@ class PortHamiltonian:
         >>> ph.system().f.T
         Matrix([[p_x/m, F - b*p_x/m - k*x]])
         """
-        f = (self.J - self.R) * self.gradient + self.g * sympy.Matrix(self.inputs)
-        y = [sympy.Symbol(f"y_{u.name}") for u in self.inputs]
-        u = sympy.Matrix(self.inputs)
-        energy = {"stored": {"H": self.H}, "supplied": {"inputs": (u.T * self.output)[0]},
+        u = sympy.Matrix(len(self.inputs), 1, list(self.inputs))  # a column even when empty
+        f = (self.J - self.R) * self.gradient + self.g * u
+        y = [sympy.Symbol(f"y_{name}") for name in self.inputs]
+        supplied = (u.T * self.output)[0] if self.inputs else sympy.S.Zero
+        energy = {"stored": {"H": self.H}, "supplied": {"inputs": supplied},
                   "dissipated": {"R": (self.gradient.T * self.R * self.gradient)[0]}}
         return System(states=list(self.states), f=[sympy.expand(e) for e in f],
                       inputs=list(self.inputs), outputs=y, g=list(self.output),
@@ -220,7 +221,8 @@ class HamiltonianModel:
         n = len(v)
         K = -F.jacobian(v) if n else sympy.zeros(0, 0)
         G = F.jacobian(u) if u else sympy.zeros(n, 0)
-        rest = (F + K * sympy.Matrix(v) - G * sympy.Matrix(u)).applyfunc(sympy.expand)
+        inputs = sympy.Matrix(len(u), 1, list(u))  # a column even without inputs
+        rest = (F + K * sympy.Matrix(v) - G * inputs).applyfunc(sympy.expand)
         moving = set(v) | set(u)
         if any(e != 0 for e in rest) or (K.free_symbols | G.free_symbols) & moving:
             raise ModelError(
