@@ -119,6 +119,7 @@ class Transition:
 
     @property
     def label(self) -> str:
+        """The transition's name, or ``source->target`` when it has none."""
         return self.name or f"{self.source}->{self.target}"
 
 

@@ -51,6 +51,7 @@ class SweepTable:
 
     @property
     def rows(self) -> list[dict[str, Any]]:
+        """The table as one dict per run, column name -> value."""
         return [{k: v[i] for k, v in self.columns.items()} for i in range(len(self))]
 
     def to_dataframe(self):
