@@ -18,6 +18,10 @@ GRID_POINTS = 1001  # output points when a time argument is a number T (the inte
 MODEL_T_END = 10.0  # end time of a model file (and the CLI) without [simulation] t_end
 MAX_OUTPUT_POINTS = 10_000_000  # output points x variables a result may hold
 MAX_EVENTS = 10_000  # event occurrences before a run stops
+CHATTER_SWITCHES = 10  # switches in a row, each at once after the last, that make a sliding mode
+PIVOT_NEAR = 1e-3  # a pivot this close to 0 (of its largest value) at a turn: it vanished
+PIVOT_FAILURE_NEAR = 1e-2  # ... and this close where the solver fails: the failure is the pivot's
+CHATTER_GAP = 1e-9  # "at once": within this fraction of the run's span
 
 # --- input signals (checked against a run's time span before it starts) ----------------------
 MAX_SIGNAL_SAMPLES = 10_000_000  # noise samples, or sine periods x SIGNAL_POINTS_PER_PERIOD

@@ -134,7 +134,11 @@ def time_grid(t: Any, *, points: int | None = None, variables: int = 1,
     if isinstance(t, bool) or isinstance(t, str | bytes):
         raise TypeError(f"{what} must be an end time or a sequence of times, got {t!r}")
     if isinstance(t, numbers.Real) or (isinstance(t, np.ndarray) and t.ndim == 0):
-        end = float(t)
+        try:
+            end = float(t)
+        except OverflowError:  # an integer beyond a double's range
+            raise ModelError(f"{what} = {_short_number(t)}: an end time must be a positive "
+                             "finite number (this one overflows a double)") from None
         if not math.isfinite(end) or end <= 0:
             raise ModelError(f"{what} = {t!r}: an end time must be a positive finite number")
         count = config.GRID_POINTS if points is None else points
@@ -150,6 +154,9 @@ def time_grid(t: Any, *, points: int | None = None, variables: int = 1,
     check_output_size(size, variables, what)
     try:
         times = np.asarray(t, dtype=float)
+    except OverflowError:
+        raise ModelError(f"{what} holds a time that overflows a double; give finite "
+                         "numbers") from None
     except (TypeError, ValueError):
         raise TypeError(f"{what} must be an end time or a sequence of numbers, got "
                         f"{type(t).__name__}") from None
@@ -160,6 +167,12 @@ def time_grid(t: Any, *, points: int | None = None, variables: int = 1,
     if np.any(np.diff(times) <= 0):
         raise ModelError(f"{what} must be strictly increasing")
     return times
+
+
+def _short_number(value: Any) -> str:
+    """A number's text, cut short (a huge integer has hundreds of digits)."""
+    text = str(value)
+    return text if len(text) <= 20 else f"{text[:8]}...({len(text)} digits)"
 
 
 def _length(t: Any, what: str) -> int:

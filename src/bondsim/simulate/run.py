@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import math
 import time
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from typing import Any
@@ -10,7 +12,8 @@ from typing import Any
 import numpy as np
 
 from .. import config
-from ..core.errors import ModelError, SimulationError
+from ..core.errors import ConvergenceError, ModelError, SimulationError
+from ..core.structure import state_pivots
 from ..core.system import System
 from .compiled import CompiledSystem, NewtonODE, compile_system
 from .events import EventRecord, compile_events
@@ -195,9 +198,15 @@ def _integrate(system: System, compiled: CompiledSystem, times: np.ndarray,
         model, y_now = NewtonODE(compiled, values.z0), values.x0.copy()
         compiled_events = [(spec, *_along_residuals(model, condition, reset))
                            for spec, condition, reset in compiled_events]
-    problem = Problem(model, u, p, tuple(_event_functions(compiled_events, u, p)))
+    user = _event_functions(compiled_events, u, p)
+    internal = _internal_events(system, compiled, model, u, p)
+    problem = Problem(model, u, p, tuple(user + internal))
     solver = integrator(opts.method)
     n = compiled.n_states
+    span = float(times[-1] - times[0])
+    if internal:
+        _check_start_pivots(internal, float(times[0]), y_now, partial)
+    switching = _Chatter(span)
 
     start = time.perf_counter()
     counts = {"nfev": 0, "njev": 0, "nlu": 0, "steps": 0, "rejected": 0}
@@ -207,6 +216,7 @@ def _integrate(system: System, compiled: CompiledSystem, times: np.ndarray,
     out_y: list = []
     log: list[EventRecord] = []
     status, message = 0, "reached the end"
+    failed = None
     for edge in edges:
         while status == 0 and t_now < edge:
             segment = times[(times > t_now) & (times <= edge)]
@@ -224,10 +234,19 @@ def _integrate(system: System, compiled: CompiledSystem, times: np.ndarray,
             t_now, y_now = seg.t_end, np.array(seg.y_end, dtype=float)
             if seg.status < 0:
                 status, message = -1, _failure(seg, compiled, model, u, p)
-                if not partial:
-                    raise SimulationError(message)
+                failed = seg
                 break
             if seg.event is None:
+                continue
+            if seg.event >= len(user):  # a vanishing pivot, or a jump of the equations
+                kind = internal[seg.event - len(user)]
+                if kind.pivot is not None:
+                    status, message = -1, _pivot_message(kind.pivot, t_now)
+                else:
+                    _drop_switch_sample(out_t, out_y, seg, times)
+                    status, message = switching.crossed(kind, t_now)
+                if status and not partial:
+                    raise SimulationError(message)
                 continue
             spec, _, reset = compiled_events[seg.event]
             log.append(EventRecord(spec, t_now, y_now[:n].copy()))
@@ -244,9 +263,28 @@ def _integrate(system: System, compiled: CompiledSystem, times: np.ndarray,
         if status:
             break
     wall = time.perf_counter() - start
+    turn = None
     if model is not compiled:
         model.guess = values.z0.copy()
-        out_y = [model.full(tk, yk, u(tk), p) for tk, yk in zip(out_t, out_y)]
+        out_y = _full_samples(model, out_t, out_y, u, p)
+    if internal:
+        turn = _pivot_turn(internal, out_t, out_y)
+        if turn is not None:  # the samples after it are on a wrong branch
+            keep = int(np.searchsorted(out_t, turn[1], side="right"))
+            out_t, out_y = out_t[:keep], out_y[:keep]
+            status, message = -1, _pivot_message(turn[0].pivot, turn[1])
+            if failed is None and not partial:
+                raise SimulationError(message)
+        elif failed is not None:
+            message = _failure_at_pivot(internal, out_t, out_y, failed, message)
+    if failed is not None:
+        if (isinstance(failed.cause, ConvergenceError) and failed.t_end == times[0]
+                and not counts["steps"] and turn is None):
+            raise failed.cause  # Newton fails on the initial values: z0 is at fault
+        if turn is not None:
+            message = f"{message} (then {failed.message})"
+        if not partial:
+            raise SimulationError(message) from failed.cause
     stats = SolverStats(opts.method, counts["nfev"], counts["njev"], counts["nlu"],
                         counts["steps"], counts["rejected"], len(log), wall)
     res = _result(system, compiled, np.array(out_t, dtype=float),
@@ -342,6 +380,208 @@ def _result(system, compiled: CompiledSystem, t, y, u, p, status, message, stats
     return SimResult(t=t, x=y[:, :n].T.copy(), u=inputs.T.copy(), y=outputs.T.copy(),
                      z=y[:, n:].T.copy(), system=system, params=p, status=status,
                      message=message, stats=stats, events=log)
+
+
+class _Memo:
+    """The values of several expressions at one point, computed once for all the event
+    functions that read one of them (a solver asks each event at the same point in turn)."""
+
+    def __init__(self, values):
+        self.values = values
+        self.key: tuple | None = None
+        self.last: np.ndarray = np.zeros(0)
+
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+        key = (t, np.asarray(y, dtype=float).tobytes())
+        if key != self.key:
+            self.last = np.asarray(self.values(t, y), dtype=float)
+            self.key = key
+        return self.last
+
+
+class _InternalEvent:
+    """An event the run adds of itself: a pivot of the state selection that must not
+    vanish (terminal), or a switch of a piecewise function whose crossing restarts the
+    solver (terminal for the solver, not for the run)."""
+
+    terminal = True
+    direction = 0
+
+    def __init__(self, memo: _Memo, index: int, pivot=None, switch=None):
+        self.memo, self.index, self.pivot, self.switch = memo, index, pivot, switch
+
+    def __call__(self, t: float, y: np.ndarray) -> float:
+        return float(self.memo(t, y)[self.index])
+
+
+_PIVOTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _pivots_of(system: System, compiled: CompiledSystem):
+    """The pivots of the state selection and one compiled function of them, once per
+    System (none: nothing is compiled, nothing checked)."""
+    entry = _PIVOTS.setdefault(system, {})  # weakly keyed: nothing here holds the System
+    if compiled.backend not in entry:
+        pivots = state_pivots(system) if system.dependent else ()
+        fn = compiled.function([pivot for _, pivot in pivots], "_pivots") if pivots else None
+        entry[compiled.backend] = (pivots, fn)
+    return entry[compiled.backend]
+
+
+def _internal_events(system: System, compiled: CompiledSystem, model, u, p) -> list:
+    """Terminal events at each zero of a pivot, then at each switch of the equations."""
+    if model is compiled:
+        def full(t, y):
+            return y
+    else:
+        def full(t, y):
+            return model.full(t, y, u(t), p)
+
+    events: list[_InternalEvent] = []
+    pivots, fn = _pivots_of(system, compiled)
+    if pivots:
+        memo = _Memo(lambda t, y: fn(t, full(t, y), u(t), p))
+        memo.values_full = lambda t, y: fn(t, y, u(t), p)
+        events.extend(_InternalEvent(memo, i, pivot=pair) for i, pair in enumerate(pivots))
+    switches = compiled.switches
+    if switches:
+        memo = _Memo(lambda t, y: compiled.switching(t, full(t, y), u(t), p))
+        events.extend(_InternalEvent(memo, i, switch=expr) for i, expr in enumerate(switches))
+    return events
+
+
+def _pivot_message(pivot, t: float) -> str:
+    dependent, divisor = pivot
+    return (f"the state selection divides by {divisor} (to compute the dependent state "
+            f"{dependent}), which vanished at t = {t:.6g}: the model is singular there; no "
+            "state with a constant pivot exists for this constraint, so write it in "
+            "coordinates that stay independent, or give another state priority "
+            "(state_select)")
+
+
+def _check_start_pivots(internal: list, t0: float, y0: np.ndarray, partial: bool) -> None:
+    """A pivot that is zero at the start: the run cannot begin."""
+    for event in internal:
+        if event.pivot is not None and event(t0, y0) == 0:
+            raise SimulationError(_pivot_message(event.pivot, t0))
+
+
+class _Chatter:
+    """Counts the restarts at switches, and tells a sliding mode (a switch crossed again
+    and again at once, which exact switching cannot follow) from ordinary jumps."""
+
+    def __init__(self, span: float):
+        self.span = span
+        self.total = 0
+        self.rapid = 0
+        self.last: float | None = None
+        self.since: float = 0.0
+
+    def crossed(self, event: _InternalEvent, t: float) -> tuple[int, str]:
+        self.total += 1
+        gap = math.inf if self.last is None else t - self.last
+        if gap <= config.CHATTER_GAP * max(self.span, abs(t)):
+            self.rapid += 1
+        else:
+            self.rapid, self.since = 0, t
+        self.last = t
+        if self.rapid >= config.CHATTER_SWITCHES:
+            return -1, (f"the switch {event.switch} chatters at t = {t:.6g}: its sign changed "
+                        f"{self.rapid + 1} times within {t - self.since:.3g} s, a sliding "
+                        "mode that exact switching cannot follow; smooth the function (e.g. "
+                        "tanh(x/eps) for sign(x)) or model the sliding as a mode of its own")
+        if self.total >= config.MAX_EVENTS:
+            return -1, (f"stopped at t = {t:.6g} after {config.MAX_EVENTS} switches of "
+                        f"piecewise functions, the last of {event.switch} "
+                        "(bondsim.config.MAX_EVENTS)")
+        return 0, "reached the end"
+
+
+def _full_samples(model, out_t, out_y, u, p) -> list:
+    """The samples of an ODE method on a DAE with the algebraic variables solved (NaN where
+    Newton fails: the sample then is where a failed run stopped)."""
+    model.guess = model.guess.copy()
+    full = []
+    for tk, yk in zip(out_t, out_y):
+        try:
+            full.append(model.full(tk, yk, u(tk), p))
+        except (ConvergenceError, SimulationError):
+            full.append(np.concatenate([yk, np.full(model.compiled.n_algebraic, np.nan)]))
+    return full
+
+
+def _pivot_table(internal, out_t, out_y) -> tuple[list, np.ndarray]:
+    """The pivot events, and their values (one column each) at the samples of a run whose
+    samples hold states and algebraic variables."""
+    pivots = [event for event in internal if event.pivot is not None]
+    if not pivots or not out_t:
+        return pivots, np.zeros((0, len(pivots)))
+    fn = pivots[0].memo.values_full
+    table = np.array([fn(tk, yk) for tk, yk in zip(out_t, out_y)], dtype=float)
+    return pivots, table.reshape(len(out_t), -1)
+
+
+def _pivot_turn(internal, out_t, out_y):
+    """The first sample where a pivot's magnitude turns in a V (its value at the turn below
+    the mean of its rises to the neighbours, and within `bondsim.config.PIVOT_FAILURE_NEAR`
+    of its largest value): an ODE method keeps the algebraic variables on their branch and
+    turns back where the true motion crosses the pivot's zero. A smooth turn (a pendulum
+    that only nears the horizontal) is U-shaped and passes. Returns (event, the time of the
+    zero, extrapolated along the V) or None."""
+    pivots, table = _pivot_table(internal, out_t, out_y)
+    if table.shape[0] < 3:
+        return None
+    size = np.abs(table)
+    with np.errstate(invalid="ignore"):
+        scale = np.nanmax(np.where(np.isfinite(size), size, np.nan), axis=0)
+        mid, before, after = size[1:-1], size[:-2], size[2:]
+        rise = (before - mid) + (after - mid)
+        turns = ((mid <= before) & (mid < after) & (2 * mid <= rise)
+                 & (mid <= config.PIVOT_FAILURE_NEAR * scale))
+    found = None
+    for j, event in enumerate(pivots):
+        hits = np.flatnonzero(turns[:, j])
+        if not hits.size:
+            continue
+        k = int(hits[0]) + 1
+        t = np.asarray(out_t, dtype=float)
+        steep = max((size[k - 1, j] - size[k, j]) / (t[k] - t[k - 1]),
+                    (size[k + 1, j] - size[k, j]) / (t[k + 1] - t[k]))
+        side = -1.0 if size[k - 1, j] < size[k + 1, j] else 1.0
+        when = float(t[k] + side * size[k, j] / steep) if steep > 0 else float(t[k])
+        when = min(max(when, float(t[k - 1])), float(t[k + 1]))
+        if found is None or when < found[1]:
+            found = (event, when)
+    return found
+
+
+def _failure_at_pivot(internal, out_t, out_y, failed, message) -> str:
+    """A failure where a pivot is near zero (within `bondsim.config.PIVOT_FAILURE_NEAR` of
+    its largest value) is the pivot's: the model is singular there."""
+    pivots, table = _pivot_table(internal, out_t, out_y)
+    if table.shape[0] == 0:
+        return message
+    size = np.abs(table)
+    scale = np.nanmax(np.where(np.isfinite(size), size, np.nan), axis=0)
+    last = size[np.isfinite(size).all(axis=1)]
+    if last.shape[0] == 0:
+        return message
+    for j, event in enumerate(pivots):
+        if last[-1, j] <= config.PIVOT_FAILURE_NEAR * scale[j]:
+            return f"{_pivot_message(event.pivot, failed.t_end)} ({message})"
+    return message
+
+
+def _drop_switch_sample(out_t: list, out_y: list, seg, times: np.ndarray) -> None:
+    """A restart at a switch adds its time to the output only when it was asked for, and
+    once."""
+    if not out_t or out_t[-1] != seg.t_end:
+        return
+    k = int(np.searchsorted(times, seg.t_end))
+    asked = k < times.size and times[k] == seg.t_end
+    if not asked or (len(out_t) > 1 and out_t[-2] == seg.t_end):
+        out_t.pop()
+        out_y.pop()
 
 
 def _event_functions(events, u, p):

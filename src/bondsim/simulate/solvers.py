@@ -48,6 +48,9 @@ __all__ = ["Problem", "Segment", "Integrator", "ScipyIntegrator", "SundialsInteg
 
 _ARITHMETIC = (ValueError, ZeroDivisionError, OverflowError, ArithmeticError,
                FloatingPointError, np.linalg.LinAlgError, TypeError)
+# what ends a stretch as a failure: the model's arithmetic, its diagnosed errors, and Newton
+# on the algebraic variables (an ODE method on a DAE)
+_FAILURES = _ARITHMETIC + (SimulationError, ConvergenceError)
 
 
 @dataclass(frozen=True)
@@ -109,6 +112,9 @@ class Segment:
         Non-terminal events: index, time and solution.
     nfev, njev, nlu, steps, rejected : int or None
         What the stretch cost (None where the method cannot count it).
+    cause : Exception or None
+        The exception that ended a failed stretch (a `ConvergenceError` of Newton on the
+        algebraic variables, say), kept as the cause of the run's `SimulationError`.
 
     Examples
     --------
@@ -130,6 +136,7 @@ class Segment:
     nlu: int | None = 0
     steps: int | None = 0
     rejected: int | None = 0
+    cause: BaseException | None = None
 
 
 @runtime_checkable
@@ -286,6 +293,8 @@ def _raised(method: str, t: float, error: Exception) -> tuple[int, str]:
     division by zero or an overflow is a non-finite solution (-2), anything else a failure."""
     if isinstance(error, SimulationError):
         return -1, str(error)
+    if isinstance(error, ConvergenceError):
+        return -1, f"{method} failed at t = {t:.6g}, in a step from there: {error}"
     if isinstance(error, ZeroDivisionError):
         return -2, f"the solution is not finite at t = {t:.6g}: a division by zero"
     if isinstance(error, OverflowError):
@@ -320,17 +329,33 @@ def _locate(events, indices, t_old, t_new, dense) -> list[tuple[float, int]]:
         elif b == 0 or a * b > 0:
             root = t_new
         else:
-            root = brentq(along, t_old, t_new, xtol=4 * np.finfo(float).eps, rtol=4 *
-                          np.finfo(float).eps)
+            root = _past(along, a, brentq(along, t_old, t_new, xtol=4 * np.finfo(float).eps,
+                                          rtol=4 * np.finfo(float).eps), t_new)
         found.append((float(root), int(i)))
     return sorted(found)
 
 
+def _past(along, before: float, root: float, t_new: float) -> float:
+    """The root moved, by a few units in the last place, to where the function has left
+    the sign it had before the crossing: a run restarted there (after a reset, or at a
+    switch) does not meet the same crossing again at its start."""
+    value = along(root)
+    step = 4 * np.finfo(float).eps * max(abs(root), abs(t_new), 1e-300)
+    for _ in range(60):
+        if value == 0 or value * before < 0 or root >= t_new:
+            break
+        root = min(root + step, t_new)
+        step *= 2
+        value = along(root)
+    return root
+
+
 def _finish(times: list, values: list, t_end: float, y_end: np.ndarray, status: int,
-            message: str, event: int | None, passing: list, counts: dict) -> Segment:
+            message: str, event: int | None, passing: list, counts: dict,
+            cause: BaseException | None = None) -> Segment:
     return Segment(np.array(times, dtype=float), np.array(values, dtype=float).reshape(
         len(times), -1), float(t_end), np.array(y_end, dtype=float), status, message, event,
-        tuple(passing), **counts)
+        tuple(passing), **counts, cause=cause)
 
 
 class ScipyIntegrator:
@@ -412,15 +437,17 @@ class ScipyIntegrator:
         try:
             solver = getattr(integrate, self.method)(fun, t0, np.array(y0, dtype=float), t1,
                                                      **kwargs)
-        except _ARITHMETIC as error:
+            events = problem.events
+            g_old = np.array([g(t0, solver.y) for g in events], dtype=float)
+        except _FAILURES as error:
             return _finish(times, values, t0, y0, -1, f"{self.method} failed to start at "
-                           f"t = {t0:g}: {error}", None, [], counts)
+                           f"t = {t0:g}: {error}", None, [], counts, error)
         stages = getattr(solver, "n_stages", 1)
-        events = problem.events
         directions = np.array([g.direction for g in events], dtype=float)
-        g_old = np.array([g(t0, solver.y) for g in events], dtype=float)
+        on_guard = g_old == 0
         k = 0
         status, message, event, passing = 0, "reached the end", None, []
+        cause = None
         t_end, y_end = t0, np.array(y0, dtype=float)
 
         def tally():
@@ -440,9 +467,10 @@ class ScipyIntegrator:
                 trace.start(t_old)
                 try:
                     reason = solver.step()
-                except _ARITHMETIC + (SimulationError,) as error:
+                except _FAILURES as error:
                     trace.recording = False
                     status, message = _raised(self.method, t_old, error)
+                    cause = error
                     break
                 attempts = trace.attempts(self.method, stages)
                 if solver.status == "failed":
@@ -458,15 +486,28 @@ class ScipyIntegrator:
                 dense = None
                 stop_at = None
                 if events:
-                    g_new = np.array([g(t_new, y_new) for g in events], dtype=float)
-                    indices = _active(g_old, g_new, directions)
-                    if indices.size:
-                        dense = solver.dense_output()
-                        for te, i in _locate(events, indices, t_old, t_new, dense):
-                            if events[i].terminal:
-                                stop_at, event = te, i
-                                break
-                            passing.append((i, te, dense(te)))
+                    try:
+                        g_new = np.array([g(t_new, y_new) for g in events], dtype=float)
+                        if on_guard.any():
+                            # a function zero at the start (a reset that left the state on
+                            # its guard) counts crossings from the side it moves to
+                            g_old = np.where(on_guard, g_new, g_old)
+                            on_guard &= g_new == 0
+                        indices = _active(g_old, g_new, directions)
+                        indices = indices[~on_guard[indices]]
+                        found = []
+                        if indices.size:
+                            dense = solver.dense_output()
+                            found = _locate(events, indices, t_old, t_new, dense)
+                    except _FAILURES as error:
+                        status, message = _raised(self.method, t_old, error)
+                        cause = error
+                        break
+                    for te, i in found:
+                        if events[i].terminal:
+                            stop_at, event = te, i
+                            break
+                        passing.append((i, te, dense(te)))
                     g_old = g_new
                 if stop_at is None:
                     upto = bisect.bisect_right(out_list, t_new, k)
@@ -494,7 +535,8 @@ class ScipyIntegrator:
                     status, message = 1, f"stopped by an event at t = {stop_at:.6g}"
                     break
         tally()
-        return _finish(times, values, t_end, y_end, status, message, event, passing, counts)
+        return _finish(times, values, t_end, y_end, status, message, event, passing, counts,
+                       cause)
 
 
 def _initial_step(fun, t0: float, y0: np.ndarray, t1: float, order: int, rtol: float,
@@ -606,9 +648,14 @@ class SundialsIntegrator:
             kwargs["max_step"] = options.max_step
         events = problem.events
         if events:
-            def eventsfn(t, y, out, *rest):
-                values = np.asarray(y)
-                out[:] = [g(t, values) for g in events]
+            if self.method == "IDA":  # sksundae reads the signature: no *args
+                def eventsfn(t, y, yp, out):
+                    values = np.asarray(y)
+                    out[:] = [g(t, values) for g in events]
+            else:
+                def eventsfn(t, y, out):
+                    values = np.asarray(y)
+                    out[:] = [g(t, values) for g in events]
 
             eventsfn.terminal = list(terminal)
             eventsfn.direction = [g.direction for g in events]
@@ -646,7 +693,7 @@ class SundialsIntegrator:
             tspan = np.concatenate([[t0], t_out[t_out < t1], [t1]])
             with np.errstate(all="ignore"):
                 sol = solver.solve(tspan, y0) if yp0 is None else solver.solve(tspan, y0, yp0)
-        except _ARITHMETIC + (SimulationError, RuntimeError, _StepLimit):
+        except _FAILURES + (RuntimeError, _StepLimit):
             return None
         times, values = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
         if not sol.success or not np.isfinite(values).all():
@@ -681,9 +728,9 @@ class SundialsIntegrator:
             solver, yp0 = self._build(problem, t0, t1, y0, options, max_steps, trace.note,
                                       counts, [True] * len(events))
             start = solver.init_step(t0, y0) if yp0 is None else solver.init_step(t0, y0, yp0)
-        except _ARITHMETIC + (RuntimeError, SimulationError) as error:
+        except _FAILURES + (RuntimeError,) as error:
             return _finish([t0], [y0], t0, y0, -1, f"{self.method} failed to start at "
-                           f"t = {t0:g}: {error}", None, [], counts)
+                           f"t = {t0:g}: {error}", None, [], counts, error)
         if not start.success:
             return _finish([t0], [y0], t0, y0, -1, f"{self.method} failed to start at "
                            f"t = {t0:g}: {start.message}", None, [], counts)
@@ -692,6 +739,7 @@ class SundialsIntegrator:
         k = 0
         t_now, y_now = t0, first_y.copy()
         status, message, event, passing = 0, "reached the end", None, []
+        cause = None
         seen_events = 0
         t_step = t0
         while True:
@@ -704,9 +752,10 @@ class SundialsIntegrator:
             try:
                 with np.errstate(all="ignore"):
                     sol = solver.step(t1, method="onestep", tstop=t1)
-            except _ARITHMETIC + (SimulationError,) as error:
+            except _FAILURES as error:
                 trace.recording = False
                 status, message = _raised(self.method, t_now, error)
+                cause = error
                 break
             attempts = trace.attempts(self.method, 1)
             if not sol.success:
@@ -755,7 +804,8 @@ class SundialsIntegrator:
                 break
             if t_new >= t1:
                 break
-        return _finish(times, values, t_now, y_now, status, message, event, passing, counts)
+        return _finish(times, values, t_now, y_now, status, message, event, passing, counts,
+                       cause)
 
     def _ida(self, model, u, p, t0, t1, y0, note, counts, options, kwargs):
         """An IDA solver of ``F = [x' - f; r] = 0`` and its start rates."""
