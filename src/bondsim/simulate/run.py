@@ -244,7 +244,7 @@ def _integrate(system: System, compiled: CompiledSystem, times: np.ndarray,
                     status, message = -1, _pivot_message(kind.pivot, t_now)
                 else:
                     _drop_switch_sample(out_t, out_y, seg, times)
-                    status, message = switching.crossed(kind, t_now)
+                    status, message = switching.crossed(kind, t_now, y_now, model, u, p)
                 if status and not partial:
                     raise SimulationError(message)
                 continue
@@ -477,8 +477,17 @@ class _Chatter:
         self.last: float | None = None
         self.since: float = 0.0
 
-    def crossed(self, event: _InternalEvent, t: float) -> tuple[int, str]:
+    def crossed(self, event: _InternalEvent, t: float, y: np.ndarray, model, u,
+                p) -> tuple[int, str]:
+        """Status and message after a restart at `event`'s switch, at ``(t, y)`` just past
+        it: a failure for a sliding mode or too many switches."""
         self.total += 1
+        if self._slides(event, t, y, model, u, p):
+            return -1, (f"the switch {event.switch} starts a sliding mode at t = {t:.6g}: on "
+                        f"either side the motion drives {event.switch} back to zero, which "
+                        "exact switching cannot follow; smooth the function (e.g. "
+                        "tanh(x/eps) for sign(x)) or model the sliding (sticking) as a mode "
+                        "of a HybridSystem")
         gap = math.inf if self.last is None else t - self.last
         if gap <= config.CHATTER_GAP * max(self.span, abs(t)):
             self.rapid += 1
@@ -495,6 +504,21 @@ class _Chatter:
                         f"piecewise functions, the last of {event.switch} "
                         "(bondsim.config.MAX_EVENTS)")
         return 0, "reached the end"
+
+    def _slides(self, event: _InternalEvent, t: float, y: np.ndarray, model, u, p) -> bool:
+        """Whether the motion just past the switch turns straight back across it (Filippov's
+        sliding condition): an Euler probe of `bondsim.config.CHATTER_GAP` times the span
+        ends on the side the run came from."""
+        try:
+            before = event(t, y)
+            rate = np.asarray(model.rhs(t, y, u(t), p), dtype=float)
+            h = config.CHATTER_GAP * max(self.span, abs(t))
+            probe = np.array(y, dtype=float)
+            probe[: rate.size] += h * rate
+            after = event(t + h, probe)
+        except (ArithmeticError, ValueError, SimulationError, ConvergenceError):
+            return False
+        return before * after < 0
 
 
 def _full_samples(model, out_t, out_y, u, p) -> list:

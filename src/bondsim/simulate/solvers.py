@@ -27,6 +27,28 @@ error-test failure or, for the implicit methods, a Newton iteration that did not
 expose LU counts, so ``nlu`` is None for CVODE and IDA. CVODE is started from the same
 initial-step estimate as scipy's methods (so that its step-size probes do not look like
 rejected steps).
+
+Events and restarts. Besides the user's events, `simulate` hands every adapter internal
+terminal events (`bondsim.simulate.run`): one per pivot of the state selection that can vanish
+(`bondsim.core.structure.state_pivots`; the run stops there with a `SimulationError`), and one
+per switch of a piecewise function (`CompiledSystem.switches`: the arguments of
+``heaviside``, ``sign``, ``abs``, the argument differences of ``min`` and ``max``,
+``sin(pi*a)`` for ``floor(a)`` and ``ceiling(a)``). A switch's crossing ends the stretch and
+the run restarts the integrator there, so that no step straddles a jump of the right-hand side
+(the step control does not have to find it, and a restarted multistep method rebuilds its
+history on the new branch). The scipy loop locates a crossing by Brent's method on the step's
+dense output and then moves it, by a few units in the last place, to where the function has
+taken its new sign (SUNDIALS' root finding reports that side too); an event function that is
+zero at the start of a stretch (a reset that leaves the state on its guard) counts crossings
+only once it has left zero, so a restart never meets the crossing it started from. A switch
+whose motion turns straight back across it (a relay's sliding mode, Filippov's condition) is a
+`SimulationError` at the first crossing; bursts of crossings at once
+(`bondsim.config.CHATTER_SWITCHES`) and more than `bondsim.config.MAX_EVENTS` switches end a
+run too. CVODE's implicit steps may approach a sliding surface without crossing it: such a run
+ends at ``max_steps``.
+
+A Newton failure on the algebraic variables (an ODE method on a DAE) inside a step ends the
+stretch like any failure, its `ConvergenceError` kept as the `Segment`'s ``cause``.
 """
 
 from __future__ import annotations
@@ -336,13 +358,16 @@ def _locate(events, indices, t_old, t_new, dense) -> list[tuple[float, int]]:
 
 
 def _past(along, before: float, root: float, t_new: float) -> float:
-    """The root moved, by a few units in the last place, to where the function has left
-    the sign it had before the crossing: a run restarted there (after a reset, or at a
-    switch) does not meet the same crossing again at its start."""
+    """The root moved, by a few units in the last place, to where the function has taken
+    the sign opposite to the one it had before the crossing: a run restarted there (after a
+    reset, or at a switch) does not meet the same crossing again at its start, and a
+    piecewise function is evaluated on its new branch (on the switch itself, ``heaviside``
+    is 1/2, a value no side has: Radau's error estimate, which takes the right-hand side at
+    the start of a step, then fails)."""
     value = along(root)
     step = 4 * np.finfo(float).eps * max(abs(root), abs(t_new), 1e-300)
     for _ in range(60):
-        if value == 0 or value * before < 0 or root >= t_new:
+        if value * before < 0 or root >= t_new:  # on zero itself: a jump takes its mean
             break
         root = min(root + step, t_new)
         step *= 2
