@@ -310,6 +310,21 @@ class _Attempts:
             self.accepted_end, self.current = self.current, None
 
 
+# steps in a row that do not advance the time: the step size fell to zero
+_STALL_STEPS = 100
+
+
+def _stall(method: str, problem: Problem, t: float, y: np.ndarray) -> str:
+    """The message of a run whose steps no longer advance the time."""
+    try:
+        with np.errstate(all="ignore"):
+            rate = float(np.max(np.abs(problem.model.rhs(t, y, problem.u(t), problem.p))))
+        scale = f" (the largest rate is {rate:.3g}: rescale the model or check its parameters)"
+    except _FAILURES:
+        scale = ""
+    return f"{method} failed at t = {t:.6g}: the step size fell to zero{scale}"
+
+
 def _raised(method: str, t: float, error: Exception) -> tuple[int, str]:
     """Status and message for an exception out of the model's code during a step: a
     division by zero or an overflow is a non-finite solution (-2), anything else a failure."""
@@ -460,8 +475,9 @@ class ScipyIntegrator:
         counts = {"nfev": 0, "njev": 0, "nlu": 0, "steps": 0, "rejected": 0}
         times, values = [t0], [np.array(y0, dtype=float)]
         try:
-            solver = getattr(integrate, self.method)(fun, t0, np.array(y0, dtype=float), t1,
-                                                     **kwargs)
+            with np.errstate(all="ignore"):  # a huge rate overflows the first-step estimate
+                solver = getattr(integrate, self.method)(fun, t0, np.array(y0, dtype=float),
+                                                         t1, **kwargs)
             events = problem.events
             g_old = np.array([g(t0, solver.y) for g in events], dtype=float)
         except _FAILURES as error:
@@ -473,6 +489,7 @@ class ScipyIntegrator:
         k = 0
         status, message, event, passing = 0, "reached the end", None, []
         cause = None
+        stalled = 0
         t_end, y_end = t0, np.array(y0, dtype=float)
 
         def tally():
@@ -505,6 +522,10 @@ class ScipyIntegrator:
                 counts["rejected"] += attempts - 1
                 t_new, y_new = solver.t, solver.y
                 t_end, y_end = t_new, y_new  # each step makes a new array
+                stalled = stalled + 1 if t_new == t_old else 0
+                if stalled >= _STALL_STEPS:
+                    status, message = -1, _stall(self.method, problem, t_new, y_new)
+                    break
                 if not math.isfinite(y_new.sum()) and not np.isfinite(y_new).all():
                     status, message = -2, f"the solution is not finite at t = {t_new:.6g}"
                     break
@@ -568,6 +589,12 @@ def _initial_step(fun, t0: float, y0: np.ndarray, t1: float, order: int, rtol: f
                   atol: float) -> float:
     """Hairer, Nørsett & Wanner's estimate of a first step (Solving ODEs I, II.4), the one
     scipy's methods start from."""
+    with np.errstate(all="ignore"):
+        return _estimate_step(fun, t0, y0, t1, order, rtol, atol)
+
+
+def _estimate_step(fun, t0: float, y0: np.ndarray, t1: float, order: int, rtol: float,
+                   atol: float) -> float:
     f0 = fun(t0, y0)
     scale = atol + np.abs(y0) * rtol
     d0, d1 = np.linalg.norm(y0 / scale) / math.sqrt(y0.size), \
@@ -580,7 +607,10 @@ def _initial_step(fun, t0: float, y0: np.ndarray, t1: float, order: int, rtol: f
         h1 = max(1e-6, h0 * 1e-3)
     else:
         h1 = (0.01 / max(d1, d2)) ** (1 / (order + 1))
-    return float(min(100 * h0, h1, t1 - t0))
+    h = float(min(100 * h0, h1, t1 - t0))
+    if not h > 0:  # rates that overflow the estimate: start small rather than at zero
+        h = max(64 * np.finfo(float).eps * max(abs(t0), abs(t1)), 1e-12 * (t1 - t0))
+    return h
 
 
 class SundialsIntegrator:
@@ -765,6 +795,7 @@ class SundialsIntegrator:
         t_now, y_now = t0, first_y.copy()
         status, message, event, passing = 0, "reached the end", None, []
         cause = None
+        stalled = 0
         seen_events = 0
         t_step = t0
         while True:
@@ -796,6 +827,13 @@ class SundialsIntegrator:
             if not root and t_new != t_step:
                 counts["steps"] += 1
                 t_step = t_new
+                stalled = 0
+            elif not root:
+                stalled += 1
+                if stalled >= _STALL_STEPS:
+                    t_now, y_now = t_new, y_new
+                    status, message = -1, _stall(self.method, problem, t_new, y_new)
+                    break
             if not np.all(np.isfinite(y_new)):
                 t_now, y_now = t_new, y_new
                 status, message = -2, f"the solution is not finite at t = {t_new:.6g}"

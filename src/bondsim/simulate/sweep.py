@@ -128,8 +128,16 @@ def _runs(system: System, space: Mapping[Any, Any], samples: int | None,
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(system: System, options: dict, metrics: dict) -> None:
-    _WORKER.update(system=system, options=options, metrics=metrics)
+def _worker_args(system: System, options: dict, metrics: dict) -> tuple:
+    """What a worker process receives once: the System, the run options, the metrics and
+    the System's compiled code. Pickled together, the compiled code and the System arrive
+    as one pair, and unpickling registers the code for that System (`compile_system`'s
+    cache), so that no worker compiles the model again."""
+    return (system, options, metrics, compile_system(system, options.get("backend", "python")))
+
+
+def _init_worker(system: System, options: dict, metrics: dict, compiled: Any = None) -> None:
+    _WORKER.update(system=system, options=options, metrics=metrics, compiled=compiled)
 
 
 def _run(params: dict, system: System | None = None, options: dict | None = None,
@@ -146,6 +154,11 @@ def _run(params: dict, system: System | None = None, options: dict | None = None
     except Exception as error:  # a failed run is a row of the table, not the end of it
         row = {name: np.nan for name in metrics} | {"error": f"{type(error).__name__}: {error}"}
     return row
+
+
+def _run_pair(params: dict, pair: tuple, options: dict, metrics: dict) -> dict:
+    """`_run` on a Dask worker, from the scattered (System, compiled code) pair."""
+    return _run(params, pair[0], options, metrics)
 
 
 def _progress(done: int, total: int, show: bool) -> None:
@@ -224,13 +237,15 @@ def sweep(
         metrics = {f"final({s.name})": f"final({s.name})" for s in system.states}
     metric_fns = {name: _metric(spec) for name, spec in metrics.items()}
     options = dict(options, t=t)
-    compile_system(system, options.get("backend", "python"))  # once; travels with the System
+    shipped = _worker_args(system, options, metric_fns)  # compiled here, once
     show = len(runs) > 20 if progress is None else progress
     rows: list[dict] = []
     if client is not None:
-        future = client.scatter(system, broadcast=True)
-        futures = client.map(_run, runs, system=future, options=options, metrics=metric_fns,
-                             pure=False)
+        # the System and its compiled code in one piece: unpickled together on a worker,
+        # the code registers itself for that System there
+        [future] = client.scatter([(system, shipped[3])], broadcast=True)
+        futures = client.map(_run_pair, runs, pair=future, options=options,
+                             metrics=metric_fns, pure=False)
         from distributed import as_completed
 
         order = {f.key: i for i, f in enumerate(futures)}
@@ -245,7 +260,7 @@ def sweep(
             _progress(k, len(runs), show)
     else:
         with ProcessPoolExecutor(max_workers=processes, initializer=_init_worker,
-                                 initargs=(system, options, metric_fns)) as pool:
+                                 initargs=shipped) as pool:
             for k, row in enumerate(pool.map(_run, runs, chunksize=max(1, len(runs) // 64)),
                                     start=1):
                 rows.append(row)
