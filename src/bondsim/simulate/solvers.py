@@ -521,8 +521,10 @@ class ScipyIntegrator:
                 counts["steps"] += 1
                 counts["rejected"] += attempts - 1
                 t_new, y_new = solver.t, solver.y
+                # neither the time nor the solution moves (a solution that grows at a fixed
+                # time is a blow-up, seen when it overflows)
+                stalled = stalled + 1 if t_new == t_old and np.array_equal(y_new, y_end) else 0
                 t_end, y_end = t_new, y_new  # each step makes a new array
-                stalled = stalled + 1 if t_new == t_old else 0
                 if stalled >= _STALL_STEPS:
                     status, message = -1, _stall(self.method, problem, t_new, y_new)
                     break
@@ -828,7 +830,7 @@ class SundialsIntegrator:
                 counts["steps"] += 1
                 t_step = t_new
                 stalled = 0
-            elif not root:
+            elif not root and np.array_equal(y_new, y_now):
                 stalled += 1
                 if stalled >= _STALL_STEPS:
                     t_now, y_now = t_new, y_new
