@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import config
 from ..core.errors import ConvergenceError, ModelError, SimulationError
+from ..core.expressions import as_expression
 from ..core.structure import state_pivots
 from ..core.system import System
 from .compiled import CompiledSystem, NewtonODE, compile_system
@@ -422,7 +423,12 @@ def _pivots_of(system: System, compiled: CompiledSystem):
     System (none: nothing is compiled, nothing checked)."""
     entry = _PIVOTS.setdefault(system, {})  # weakly keyed: nothing here holds the System
     if compiled.backend not in entry:
-        pivots = state_pivots(system) if system.dependent else ()
+        # Pivots that hold an algebraic variable: Newton or IDA keeps that variable on its
+        # branch, so past the pivot's zero the run goes on wrong. A pivot in the states alone
+        # (cos(theta) of a cart pendulum) is a removable 0/0 that the solvers step across.
+        algebraic = set(system.algebraic)
+        pivots = tuple(pair for pair in (state_pivots(system) if system.dependent else ())
+                       if as_expression(pair[1]).free_symbols & algebraic)
         fn = compiled.function([pivot for _, pivot in pivots], "_pivots") if pivots else None
         entry[compiled.backend] = (pivots, fn)
     return entry[compiled.backend]
