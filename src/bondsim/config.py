@@ -19,7 +19,6 @@ MODEL_T_END = 10.0  # end time of a model file (and the CLI) without [simulation
 MAX_OUTPUT_POINTS = 10_000_000  # output points x variables a result may hold
 MAX_EVENTS = 10_000  # event occurrences before a run stops
 CHATTER_SWITCHES = 10  # switches in a row, each at once after the last, that make a sliding mode
-PIVOT_NEAR = 1e-3  # a pivot this close to 0 (of its largest value) at a turn: it vanished
 PIVOT_FAILURE_NEAR = 1e-2  # ... and this close where the solver fails: the failure is the pivot's
 CHATTER_GAP = 1e-9  # "at once": within this fraction of the run's span
 
