@@ -632,7 +632,7 @@ def test_as_signal_refuses_what_is_not_a_finite_signal(value):
 
 
 @pytest.mark.parametrize("signal, says", [
-    (sine(1, omega=1e308), r"input F = sine\(1, omega=1e\+308\) needs about inf samples over "
+    (sine(1, omega=1e308), r"input F = sine\(1, omega=1e\+308\) needs an unbounded number of samples over "
                            r"\[0, 4\], more than bondsim.config.MAX_SIGNAL_SAMPLES = 1e\+07"),
     (white_noise(1, sample_time=1e-300), "needs about 4e\\+300 samples over \\[0, 4\\]"),
     (sine(1, omega=1e8) + step(), "needs about 6.37e\\+08 samples"),

@@ -1088,10 +1088,13 @@ def check_span(signal: Signal, t0: float, t1: float, name: str) -> None:
         text = _text(signal)
         return text if len(text) <= 80 else text[:77] + "..."
 
+    def _count(n: float) -> str:
+        return "an unbounded number of" if math.isinf(n) else f"about {n:.3g}"
+
     samples = sum(_samples(leaf, t0, t1) for leaf in leaves)  # inf, never an OverflowError
     if not samples <= config.MAX_SIGNAL_SAMPLES:
         raise ModelError(
-            f"input {name} = {shown()} needs about {samples:.3g} samples over {span}, more than "
+            f"input {name} = {shown()} needs {_count(samples)} samples over {span}, more than "
             f"bondsim.config.MAX_SIGNAL_SAMPLES = {config.MAX_SIGNAL_SAMPLES:.3g}; use a coarser "
             "sample time, a lower frequency or a shorter run"
         )
