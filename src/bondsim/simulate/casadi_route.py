@@ -700,8 +700,12 @@ class CasadiModel:
         if buffer.ret():
             raise RuntimeError(f"CasADi's {'IDAS' if self.n_algebraic else 'CVODES'} failed")
         stats = buffer.stats()
-        counts = {"nfev": int(stats.get("nfevals", 0)), "njev": int(stats.get("n_call_jacF", 0)),
-                  "nlu": int(stats.get("nlinsetups", 0)), "steps": int(stats.get("nsteps", 0)),
+        # the direct Newton scheme evaluates the Jacobian at every linear setup (CasADi's
+        # always_recalculate_jacobian); its own call counter adds up over the runs of one
+        # integrator, so it is not the count of this run
+        setups = int(stats.get("nlinsetups", 0))
+        counts = {"nfev": int(stats.get("nfevals", 0)), "njev": setups, "nlu": setups,
+                  "steps": int(stats.get("nsteps", 0)),
                   "rejected": int(stats.get("netfails", 0)) + int(stats.get("nncfails", 0))}
         return (xf if direct or not self.n_algebraic else np.hstack([xf, zf])), counts
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import struct
 import time
 import weakref
 from collections.abc import Mapping, Sequence
@@ -46,6 +47,7 @@ from .compiled import CompiledSystem, _check_backend, compile_system
 from .options import SolverOptions
 from .response import SolverStats, time_grid
 from .result import SimResult
+from .signals import Signal
 from .values import RunValues
 
 __all__ = ["Choice", "choose_method", "stiffness", "simulate_auto"]
@@ -246,6 +248,14 @@ def simulate_auto(system: System, t: Any, x0: Mapping[Any, Any] | Sequence[float
     >>> round(float(res["x"][-1]), 4), res.stats["method"] in ("CVODE", "LSODA")
     (0.1353, True)
     """
+    key = _run_key(t, x0, inputs, params, events, z0, backend, options)
+    if key is not None:  # a run met again: integrated again, its preparation kept
+        for prepared in _PREPARED.get(system, ()):
+            if prepared.key == key:
+                res = prepared.run(system, t)
+                if res is not None:
+                    return res
+                break  # it failed: the full path below finds the reason and the fallback
     from .run import _check_signals, _integrate
 
     _check_backend(backend)
@@ -277,7 +287,10 @@ def simulate_auto(system: System, t: Any, x0: Mapping[Any, Any] | Sequence[float
 
             res = run_with_events(system, model, times, values, options, choice, events)
         else:
-            res = _run_casadi(system, model, times, values, options, choice)
+            trace: list = []
+            res = _run_casadi(system, model, times, values, options, choice, trace)
+            if key is not None and isinstance(res, SimResult) and not system.is_dae:
+                _keep(system, _Prepared(key, res, model, choice, options, y0, trace))
         if isinstance(res, SimResult):
             return res
         refusal = res  # the CasADi run failed: the Python route says where and why
@@ -300,7 +313,7 @@ def _casadi_choice(system: System, model: Any, t0: float, span: float, y0: np.nd
                    p: Sequence[float]) -> Choice:
     """`choose_method` on the CasADi route, kept per model for a start met again (a run
     repeated with the same values does not evaluate the Jacobian again)."""
-    key = (t0, span, y0.tobytes(), tuple(p))
+    key = (t0, span, y0.tobytes(), tuple(p), config.STIFF_FROM)
     choices = model.__dict__.setdefault("choices", {})
     found = choices.get(key)
     if found is None:
@@ -313,9 +326,11 @@ def _casadi_choice(system: System, model: Any, t0: float, span: float, y0: np.nd
 
 
 def _run_casadi(system: System, model: Any, times: np.ndarray, values: RunValues,
-                options: SolverOptions, choice: Choice) -> SimResult | str:
+                options: SolverOptions, choice: Choice,
+                trace: list | None = None) -> SimResult | str:
     """The run on the CasADi route, in stretches between the inputs' breakpoints; the reason
-    for the Python route instead when it fails."""
+    for the Python route instead when it fails. Each stretch's start, output times and count
+    of asked times go to `trace` (for `_Prepared`, which repeats them)."""
     from .casadi_route import short_of_jump
 
     start = time.perf_counter()
@@ -332,6 +347,8 @@ def _run_casadi(system: System, model: Any, times: np.ndarray, values: RunValues
         wanted = times[(times > t_now) & (times <= edge)]
         grid = wanted if wanted.size and wanted[-1] == edge else np.append(wanted, edge)
         grid = short_of_jump(grid, t_now, edge, t1)
+        if trace is not None:
+            trace.append((t_now, grid, wanted.size))
         try:
             with np.errstate(all="ignore"):
                 target = y[filled:filled + grid.size] if grid.size == wanted.size else None
@@ -412,3 +429,154 @@ def _consistent_start(model: Any, times: np.ndarray, y: np.ndarray, p: list,
         return start[0, model.n_states:]
     except RuntimeError:
         return y[0, model.n_states:]
+
+
+# --- a run met again --------------------------------------------------------------------------
+
+_NO = object()  # an argument of a kind the kept runs do not recognise
+_NUMBERS = {float, int}
+_NAMES = {str}
+_FLOAT = np.dtype(float)
+
+
+def _numbers_key(values: Any) -> Any:
+    """`values` (None, or a dict name -> float or int) as a key equal only for the same names
+    in the same order with the same bits; `_NO` for anything else."""
+    if values is None:
+        return None
+    if type(values) is not dict or not set(map(type, values.values())) <= _NUMBERS \
+            or not set(map(type, values)) <= _NAMES:
+        return _NO
+    try:
+        return tuple(values), struct.pack(f"{len(values)}d", *values.values())
+    except OverflowError:  # an integer beyond a double: the full resolution says so
+        return _NO
+
+
+def _array_key(values: Any) -> Any:
+    """A numpy array of numbers as a key of its type, shape and bytes; `_NO` otherwise."""
+    if type(values) is np.ndarray and values.dtype.kind in "fi":
+        return values.dtype, values.shape, values.tobytes()
+    return _NO
+
+
+def _inputs_key(inputs: Any) -> Any:
+    """The inputs (None, or a dict name -> number, signal text or signal of
+    `bondsim.simulate.signals`) as a key; signals compare as values, as the CasADi
+    translation of the model is kept for equal signals."""
+    if inputs is None:
+        return None
+    if type(inputs) is not dict:
+        return _NO
+    parts = []
+    for name, value in inputs.items():
+        kind = type(value)
+        if type(name) is not str:
+            return _NO
+        if kind is float:
+            parts.append((name, value.hex()))  # -0.0 is not 0.0
+        elif kind is int or kind is str or isinstance(value, Signal):
+            parts.append((name, kind, value))
+        else:
+            return _NO
+    return tuple(parts)
+
+
+def _run_key(t: Any, x0: Any, inputs: Any, params: Any, events: Any, z0: Any, backend: Any,
+             options: SolverOptions) -> tuple | None:
+    """The arguments of a run as one key, equal for two runs only when every argument is the
+    same bit for bit (and the thresholds of `bondsim.config` the preparation reads are
+    unchanged); None for a run with events or arguments of other kinds, which is prepared in
+    full every time."""
+    if events:
+        return None
+    if type(t) is float:
+        when: Any = ("end", t.hex())
+    elif type(t) is int:
+        when = ("end", t)
+    else:
+        when = _array_key(t)
+    parts = (when, _numbers_key(params), _inputs_key(inputs),
+             _numbers_key(x0) if type(x0) is not np.ndarray else _array_key(x0),
+             _numbers_key(z0) if type(z0) is not np.ndarray else _array_key(z0))
+    if any(part is _NO for part in parts):
+        return None
+    limits = (config.GRID_POINTS, config.MAX_OUTPUT_POINTS, config.MAX_SIGNAL_TERMS,
+              config.MAX_SIGNAL_SAMPLES, config.MAX_SIGNAL_BREAKPOINTS,
+              config.SIGNAL_POINTS_PER_PERIOD, config.STIFF_FROM)
+    return (*parts, backend, options, limits)
+
+
+class _Prepared:
+    """A run on the CasADi route (explicit state equations, no events or switches) prepared
+    once, for the same run met again (`_run_key`): its output times, parameter vector and
+    start, the model, the method, the stretches between the inputs' jumps and the input rows.
+    `run` integrates again, stretch by stretch as `_run_casadi` did, with the same
+    checks; only resolving and validating the arguments, choosing the method and sampling
+    the inputs are skipped."""
+
+    __slots__ = ("key", "times", "p", "y0", "model", "choice", "options", "stretches", "rows",
+                 "shape", "width")
+
+    def __init__(self, key: tuple, res: SimResult, model: Any, choice: Choice,
+                 options: SolverOptions, y0: np.ndarray, stretches: list):
+        self.key, self.model, self.choice, self.options = key, model, choice, options
+        self.times = np.array(res.t, dtype=float)  # its own copy: the caller's may change
+        self.p = tuple(res.params)
+        self.y0 = np.array(y0, dtype=float)
+        self.stretches = stretches
+        self.rows = np.array(res.u, dtype=float)
+        self.shape = (self.times.size, self.y0.size)
+        self.width = res.y.shape[0]  # outputs
+
+    def run(self, system: System, t: Any) -> SimResult | None:
+        """The run integrated again; None when it fails (the full path then says why)."""
+        start = time.perf_counter()
+        model, options, stiff = self.model, self.options, self.choice.stiff
+        p = list(self.p)
+        y = np.empty(self.shape)
+        y[0] = y_now = self.y0
+        filled = 1
+        nfev = njev = nlu = steps = rejected = 0
+        for t_now, grid, wanted in self.stretches:
+            target = y[filled:filled + grid.size] if grid.size == wanted else None
+            try:
+                samples, spent = model.integrate(t_now, grid, y_now, p, options, stiff,
+                                                 out=target)
+            except RuntimeError:
+                return None
+            nfev += spent["nfev"]
+            njev += spent["njev"]
+            nlu += spent["nlu"]
+            steps += spent["steps"]
+            rejected += spent["rejected"]
+            if samples is not target:
+                y[filled:filled + wanted] = samples[:wanted]
+            filled += wanted
+            y_now = samples[-1]
+            if steps > options.max_steps:
+                return None
+        if not _finite(y):
+            return None
+        times = t if type(t) is np.ndarray and t.dtype is _FLOAT else self.times.copy()
+        if self.width:
+            outputs = model.outputs_at(self.times, y, p)
+            if not _finite(outputs):
+                return None
+        else:
+            outputs = np.empty((self.shape[0], 0))
+        stats = SolverStats(self.choice.method, nfev, njev, nlu, steps, rejected, 0,
+                            time.perf_counter() - start, route="casadi",
+                            reason=f"{self.choice.reason}; {model.reason}")
+        return SimResult(t=times, x=y.T, u=self.rows.copy(), y=outputs.T, z=y[:, :0].T,
+                         system=system, params=p, status=0, message="reached the end",
+                         stats=stats, events=[])
+
+
+# Prepared runs by System (weakly keyed; a few each, the latest first).
+_PREPARED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _keep(system: System, prepared: _Prepared) -> None:
+    kept = [p for p in _PREPARED.get(system, ()) if p.key != prepared.key]
+    _PREPARED[system] = [prepared, *kept[:3]]

@@ -16,7 +16,9 @@ from ..core.errors import ConvergenceError, ModelError, SimulationError
 from ..core.expressions import as_expression
 from ..core.structure import state_pivots
 from ..core.system import System
+from .choice import simulate_auto
 from .compiled import CompiledSystem, NewtonODE, compile_system
+from .delays import has_delays, simulate_delayed
 from .events import EventRecord, compile_events
 from .options import AUTO, METHODS, SolverOptions
 from .response import SolverStats, time_grid
@@ -170,18 +172,18 @@ def simulate(
     """
     if not isinstance(system, System):
         raise TypeError(f"simulate needs a System, got {type(system).__name__}")
-    from .delays import has_delays, simulate_delayed
-
     if has_delays(system):  # delay(expr, T) terms: the method of steps, in simulate/delays.py
         return simulate_delayed(system, t, x0=x0, inputs=inputs, params=params, events=events,
                                 method=method, rtol=rtol, atol=atol, max_step=max_step,
                                 z0=z0, backend=backend, options=options,
                                 first_step=first_step, max_steps=max_steps, partial=partial)
-    opts = solver_options(options, method=method, rtol=rtol, atol=atol, max_step=max_step,
-                          first_step=first_step, max_steps=max_steps)
+    if options is None and method is None and rtol is None and atol is None and \
+            max_step is None and first_step is None and max_steps is None:
+        opts = _DEFAULT_OPTIONS  # nothing set: the common run
+    else:
+        opts = solver_options(options, method=method, rtol=rtol, atol=atol, max_step=max_step,
+                              first_step=first_step, max_steps=max_steps)
     if opts.method == AUTO:
-        from .choice import simulate_auto
-
         return simulate_auto(system, t, x0, inputs, params, events, z0, backend, opts, partial)
     compiled = compile_system(system, backend)
     width = (compiled.n_states + compiled.n_algebraic + compiled.n_inputs
