@@ -249,13 +249,10 @@ def simulate_auto(system: System, t: Any, x0: Mapping[Any, Any] | Sequence[float
     (0.1353, True)
     """
     key = _run_key(t, x0, inputs, params, events, z0, backend, options)
-    if key is not None:  # a run met again: integrated again, its preparation kept
-        for prepared in _PREPARED.get(system, ()):
-            if prepared.key == key:
-                res = prepared.run(system, t)
-                if res is not None:
-                    return res
-                break  # it failed: the full path below finds the reason and the fallback
+    if key is not None:
+        res = _rerun(system, key, t)
+        if res is not None:
+            return res
     from .run import _check_signals, _integrate
 
     _check_backend(backend)
@@ -499,7 +496,7 @@ def _run_key(t: Any, x0: Any, inputs: Any, params: Any, events: Any, z0: Any, ba
     parts = (when, _numbers_key(params), _inputs_key(inputs),
              _numbers_key(x0) if type(x0) is not np.ndarray else _array_key(x0),
              _numbers_key(z0) if type(z0) is not np.ndarray else _array_key(z0))
-    if any(part is _NO for part in parts):
+    if _NO in parts:  # parts are None, tuples and strings: compared to _NO by identity
         return None
     limits = (config.GRID_POINTS, config.MAX_OUTPUT_POINTS, config.MAX_SIGNAL_TERMS,
               config.MAX_SIGNAL_SAMPLES, config.MAX_SIGNAL_BREAKPOINTS,
@@ -571,6 +568,17 @@ class _Prepared:
         return SimResult(t=times, x=y.T, u=self.rows.copy(), y=outputs.T, z=y[:, :0].T,
                          system=system, params=p, status=0, message="reached the end",
                          stats=stats, events=[])
+
+
+def _rerun(system: System, key: tuple | None, t: Any) -> SimResult | None:
+    """The run of `key` (`_run_key`) integrated again from its kept preparation; None when it
+    was not met before, or fails now (the full path then finds the reason and the
+    fallback)."""
+    if key is not None:
+        for prepared in _PREPARED.get(system, ()):
+            if prepared.key == key:
+                return prepared.run(system, t)
+    return None
 
 
 # Prepared runs by System (weakly keyed; a few each, the latest first).

@@ -16,7 +16,7 @@ from ..core.errors import ConvergenceError, ModelError, SimulationError
 from ..core.expressions import as_expression
 from ..core.structure import state_pivots
 from ..core.system import System
-from .choice import simulate_auto
+from .choice import _rerun, _run_key, simulate_auto
 from .compiled import CompiledSystem, NewtonODE, compile_system
 from .delays import has_delays, simulate_delayed
 from .events import EventRecord, compile_events
@@ -172,14 +172,20 @@ def simulate(
     """
     if not isinstance(system, System):
         raise TypeError(f"simulate needs a System, got {type(system).__name__}")
+    nothing_set = options is None and method is None and rtol is None and atol is None and \
+        max_step is None and first_step is None and max_steps is None
+    if nothing_set:  # the common run; met before with these arguments, it is prepared
+        res = _rerun(system, _run_key(t, x0, inputs, params, events, z0, backend,
+                                      _DEFAULT_OPTIONS), t)
+        if res is not None:
+            return res
     if has_delays(system):  # delay(expr, T) terms: the method of steps, in simulate/delays.py
         return simulate_delayed(system, t, x0=x0, inputs=inputs, params=params, events=events,
                                 method=method, rtol=rtol, atol=atol, max_step=max_step,
                                 z0=z0, backend=backend, options=options,
                                 first_step=first_step, max_steps=max_steps, partial=partial)
-    if options is None and method is None and rtol is None and atol is None and \
-            max_step is None and first_step is None and max_steps is None:
-        opts = _DEFAULT_OPTIONS  # nothing set: the common run
+    if nothing_set:
+        opts = _DEFAULT_OPTIONS
     else:
         opts = solver_options(options, method=method, rtol=rtol, atol=atol, max_step=max_step,
                               first_step=first_step, max_steps=max_steps)
