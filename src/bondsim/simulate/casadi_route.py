@@ -683,19 +683,25 @@ class CasadiModel:
         solver, folded = self._integrator(float(t0), np.asarray(times, dtype=float), options,
                                           stiff, h)
         # CasADi's numeric buffers: the arrays are read and written in place, with no
-        # conversion of the results through CasADi's matrix type
+        # conversion of the results through CasADi's matrix type; a buffer left unset is
+        # empty here (no algebraic variables, or the parameters folded in)
         buffer, evaluate = solver.buffer()
-        arguments = [np.ascontiguousarray(y0[:n], dtype=float),
-                     np.ascontiguousarray(y0[n:], dtype=float),
-                     np.zeros(0) if folded else h.copy()]
-        for i, array in enumerate(arguments):
-            buffer.set_arg(i, memoryview(array))
-        direct = (out is not None and not self.n_algebraic and out.shape == (times.size, n)
+        x0 = np.ascontiguousarray(y0[:n], dtype=float)
+        buffer.set_arg(0, memoryview(x0))
+        m = self.n_algebraic
+        if m:
+            z0 = np.ascontiguousarray(y0[n:], dtype=float)
+            buffer.set_arg(1, memoryview(z0))
+        if not folded:
+            hoisted = h.copy()
+            buffer.set_arg(2, memoryview(hoisted))
+        direct = (out is not None and not m and out.shape == (times.size, n)
                   and out.flags.c_contiguous)
         xf = out if direct else np.empty((times.size, n))  # column-major n x times
-        zf = np.empty((times.size, self.n_algebraic))
         buffer.set_res(0, memoryview(xf))
-        buffer.set_res(1, memoryview(zf))
+        if m:
+            zf = np.empty((times.size, m))
+            buffer.set_res(1, memoryview(zf))
         evaluate()
         if buffer.ret():
             raise RuntimeError(f"CasADi's {'IDAS' if self.n_algebraic else 'CVODES'} failed")
@@ -707,7 +713,7 @@ class CasadiModel:
         counts = {"nfev": int(stats.get("nfevals", 0)), "njev": setups, "nlu": setups,
                   "steps": int(stats.get("nsteps", 0)),
                   "rejected": int(stats.get("netfails", 0)) + int(stats.get("nncfails", 0))}
-        return (xf if direct or not self.n_algebraic else np.hstack([xf, zf])), counts
+        return (np.hstack([xf, zf]) if m else xf), counts
 
     def state_at(self, t0: float, y0: np.ndarray, t1: float, p: Sequence[float],
                  options: SolverOptions, stiff: bool) -> np.ndarray:

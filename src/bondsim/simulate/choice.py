@@ -382,13 +382,16 @@ def _run_casadi(system: System, model: Any, times: np.ndarray, values: RunValues
 
 
 def _finite(values: np.ndarray) -> bool:
-    """Whether every entry is finite: a NaN or an infinity makes the sum NaN or infinite, so
-    a finite sum settles it in one pass (an overflowing sum of finite entries is checked
-    entry by entry)."""
-    with np.errstate(all="ignore"):
-        if math.isfinite(float(np.add.reduce(values.ravel(order="K")))):  # no copy
-            return True
-    return bool(np.all(np.isfinite(values)))
+    """Whether every entry is finite: the largest and the smallest entry are (a NaN makes
+    both NaN, an infinity shows in one of them); two passes with nothing to overflow and no
+    floating-point state to set."""
+    if not values.size:
+        return True
+    flat = values.ravel(order="K")  # no copy
+    return math.isfinite(_LARGEST(flat)) and math.isfinite(_SMALLEST(flat))
+
+
+_LARGEST, _SMALLEST = np.maximum.reduce, np.minimum.reduce
 
 
 def _input_rows(model: Any, signals: Sequence[Any], times: np.ndarray) -> np.ndarray | None:
