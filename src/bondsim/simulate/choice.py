@@ -497,8 +497,10 @@ def _run_key(t: Any, x0: Any, inputs: Any, params: Any, events: Any, z0: Any, ba
     else:
         when = _array_key(t)
     parts = (when, _numbers_key(params), _inputs_key(inputs),
-             _numbers_key(x0) if type(x0) is not np.ndarray else _array_key(x0),
-             _numbers_key(z0) if type(z0) is not np.ndarray else _array_key(z0))
+             x0 if x0 is None else _numbers_key(x0) if type(x0) is not np.ndarray
+             else _array_key(x0),
+             z0 if z0 is None else _numbers_key(z0) if type(z0) is not np.ndarray
+             else _array_key(z0))
     if _NO in parts:  # parts are None, tuples and strings: compared to _NO by identity
         return None
     limits = (config.GRID_POINTS, config.MAX_OUTPUT_POINTS, config.MAX_SIGNAL_TERMS,
@@ -516,7 +518,7 @@ class _Prepared:
     the inputs are skipped."""
 
     __slots__ = ("key", "times", "p", "y0", "model", "choice", "options", "stretches", "rows",
-                 "shape", "width")
+                 "shape", "width", "reason")
 
     def __init__(self, key: tuple, res: SimResult, model: Any, choice: Choice,
                  options: SolverOptions, y0: np.ndarray, stretches: list):
@@ -528,6 +530,7 @@ class _Prepared:
         self.rows = np.array(res.u, dtype=float)
         self.shape = (self.times.size, self.y0.size)
         self.width = res.y.shape[0]  # outputs
+        self.reason = (None, "")
 
     def run(self, system: System, t: Any) -> SimResult | None:
         """The run integrated again; None when it fails (the full path then says why)."""
@@ -565,9 +568,10 @@ class _Prepared:
                 return None
         else:
             outputs = np.empty((self.shape[0], 0))
+        if self.reason[0] is not model.reason:  # how the integrator was made, said again
+            self.reason = (model.reason, f"{self.choice.reason}; {model.reason}")
         stats = SolverStats(self.choice.method, nfev, njev, nlu, steps, rejected, 0,
-                            time.perf_counter() - start, route="casadi",
-                            reason=f"{self.choice.reason}; {model.reason}")
+                            time.perf_counter() - start, route="casadi", reason=self.reason[1])
         return SimResult(t=times, x=y.T, u=self.rows.copy(), y=outputs.T, z=y[:, :0].T,
                          system=system, params=p, status=0, message="reached the end",
                          stats=stats, events=[])
