@@ -12,7 +12,7 @@ import bondsim.config as config
 from bondsim.core.errors import ModelError
 from bondsim.signals import sine, step
 from bondsim.simulate import choice, values
-from bondsim.simulate.casadi_route import CasadiModel
+from bondsim.simulate.casadi_route import CasadiModel, casadi_model
 
 pytest.importorskip("casadi")
 
@@ -211,3 +211,62 @@ def test_the_key_tells_apart_what_the_run_reads():
     assert key(1.0, None, None, None, [bs.Event("x")], None, "python", opts) is None
     assert key([0.0, 1.0], None, None, None, None, None, "python", opts) is None
     assert key(1.0, None, None, {"k": True}, None, None, "python", opts) is None
+
+
+def test_a_final_integrator_is_bound_and_reused(monkeypatch):
+    calls = {"integrator": 0, "bound": 0}
+    integrator, bound_run = CasadiModel._integrator, CasadiModel._integrate_bound
+
+    def counting_integrator(self, *a, **kw):
+        calls["integrator"] += 1
+        return integrator(self, *a, **kw)
+
+    def counting_bound(self, *a, **kw):
+        calls["bound"] += 1
+        return bound_run(self, *a, **kw)
+
+    monkeypatch.setattr(CasadiModel, "_integrator", counting_integrator)
+    monkeypatch.setattr(CasadiModel, "_integrate_bound", counting_bound)
+    system = lag()  # one state: never compiled, its virtual machine is final
+    args = {"x0": {"x": 1.0}, "params": {"k": 3.0}, "inputs": {"F": step(2.0, t0=0.5)}}
+    runs = [system.simulate(2.0, **args) for _ in range(4)]
+    assert calls == {"integrator": 4, "bound": 4}  # 2 stretches: found twice, then bound
+    closed = np.where(runs[0].t < 0.5, np.exp(-3.0 * runs[0].t),
+                      np.exp(-3.0 * runs[0].t) + 2.0 / 3.0 * (1 - np.exp(-3.0 * (runs[0].t - 0.5))))
+    for res in runs:
+        assert res.x.tobytes() == runs[0].x.tobytes()
+        assert res.stats["steps"] == runs[0].stats["steps"] > 0
+        np.testing.assert_allclose(res["x"], closed, atol=1e-6)
+
+
+def test_a_bound_compiled_integrator_is_left_inside_without_compilation(monkeypatch):
+    from bondsim.simulate.casadi_route import without_compilation
+
+    monkeypatch.setattr(config, "JIT_FROM", 1)
+    system = lag()
+    args = {"x0": {"x": 1.0}, "params": {"k": 2.0}}
+    first = system.simulate(1.0, **args)  # the virtual machine
+    compiled = system.simulate(1.0, **args)  # compiled to C now, and bound
+    if "compiled to C" not in compiled.stats["reason"]:
+        pytest.skip("no C compiler")
+    again = system.simulate(1.0, **args)
+    assert "compiled to C" in again.stats["reason"]
+    with without_compilation():
+        plain = system.simulate(1.0, **args)
+    assert "virtual machine" in plain.stats["reason"]
+    for res in (compiled, again, plain):
+        assert res.x.tobytes() == first.x.tobytes()
+    np.testing.assert_allclose(first["x"], np.exp(-2.0 * first.t), atol=1e-6)
+
+
+def test_integrate_binds_again_for_other_arguments():
+    system = lag()
+    model = casadi_model(system, [sine(0.0)])
+    options, grid, bound = choice.SolverOptions(), np.linspace(0.1, 1.0, 10), {}
+    for kk in (1.0, 1.0, 4.0, 4.0):
+        y, _ = model.integrate(0.0, grid, np.array([1.0]), [kk], options, False, bound=bound)
+        np.testing.assert_allclose(y[:, 0], np.exp(-kk * grid), atol=1e-6)
+        assert bound["p"] == [kk]
+    for start in (2.0, -0.5):  # the bound buffers read each call's start
+        y, _ = model.integrate(0.0, grid, np.array([start]), [4.0], options, False, bound=bound)
+        np.testing.assert_allclose(y[:, 0], start * np.exp(-4.0 * grid), atol=1e-6)

@@ -636,8 +636,8 @@ class CasadiModel:
         return self._last[1]
 
     def integrate(self, t0: float, times: np.ndarray, y0: np.ndarray, p: Sequence[float],
-                  options: SolverOptions, stiff: bool,
-                  out: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+                  options: SolverOptions, stiff: bool, out: np.ndarray | None = None,
+                  bound: dict | None = None) -> tuple[np.ndarray, dict]:
         """The states (and algebraic variables) at `times`, from `y0` at `t0`.
 
         Parameters
@@ -656,6 +656,14 @@ class CasadiModel:
         out : ndarray, optional
             Where to write the states of a model without algebraic variables (one row per
             time, C-contiguous), saving a copy.
+        bound : dict, optional
+            Kept by the caller between runs of a model without algebraic variables repeated
+            with the same arguments (a run met again, `bondsim.simulate.choice`): the first
+            integrator that can no longer change (compiled to C, or the virtual machine of a
+            model that is never compiled) is bound in it with its numeric buffers, and the
+            runs after it reuse them instead of asking for an integrator and buffers again
+            (a compiled one not inside `without_compilation`). Arguments that differ from
+            the bound ones take the usual way and bind again.
 
         Returns
         -------
@@ -679,6 +687,10 @@ class CasadiModel:
         (0.367879, True)
         """
         n = self.n_states
+        if bound and bound["t0"] == t0 and bound["times"] is times and bound["p"] == p \
+                and bound["options"] is options and bound["stiff"] is stiff \
+                and not bound["busy"] and (not bound["folded"] or _COMPILING.get()):
+            return self._integrate_bound(bound, y0, times, out)
         h = self.hoisted(p)
         solver, folded = self._integrator(float(t0), np.asarray(times, dtype=float), options,
                                           stiff, h)
@@ -705,15 +717,34 @@ class CasadiModel:
         evaluate()
         if buffer.ret():
             raise RuntimeError(f"CasADi's {'IDAS' if self.n_algebraic else 'CVODES'} failed")
-        stats = buffer.stats()
-        # the direct Newton scheme evaluates the Jacobian at every linear setup (CasADi's
-        # always_recalculate_jacobian); its own call counter adds up over the runs of one
-        # integrator, so it is not the count of this run
-        setups = int(stats.get("nlinsetups", 0))
-        counts = {"nfev": int(stats.get("nfevals", 0)), "njev": setups, "nlu": setups,
-                  "steps": int(stats.get("nsteps", 0)),
-                  "rejected": int(stats.get("netfails", 0)) + int(stats.get("nncfails", 0))}
+        counts = _counts(buffer.stats())
+        if bound is not None and not m and (folded or not self.jit):
+            kept = np.array(x0)  # the buffers' own arrays, alive as long as the binding
+            buffer.set_arg(0, memoryview(kept))
+            bound.clear()
+            bound.update(t0=t0, times=times, p=list(p), options=options, stiff=stiff,
+                         folded=folded, busy=False, reason=self.reason,
+                         buffer=(buffer, evaluate, kept, None if folded else hoisted))
         return (np.hstack([xf, zf]) if m else xf), counts
+
+    def _integrate_bound(self, bound: dict, y0: np.ndarray, times: np.ndarray,
+                         out: np.ndarray | None) -> tuple[np.ndarray, dict]:
+        """`integrate` by the integrator and buffers bound in `bound`."""
+        buffer, evaluate, x0, _ = bound["buffer"]
+        n = self.n_states
+        x0[:] = y0[:n]
+        direct = out is not None and out.shape == (times.size, n) and out.flags.c_contiguous
+        xf = out if direct else np.empty((times.size, n))
+        buffer.set_res(0, memoryview(xf))
+        bound["busy"] = True
+        try:
+            evaluate()
+        finally:
+            bound["busy"] = False
+        if buffer.ret():
+            raise RuntimeError("CasADi's CVODES failed")
+        self.reason = bound["reason"]
+        return xf, _counts(buffer.stats())
 
     def state_at(self, t0: float, y0: np.ndarray, t1: float, p: Sequence[float],
                  options: SolverOptions, stiff: bool) -> np.ndarray:
@@ -921,6 +952,17 @@ class CasadiModel:
         self._last = (None, np.zeros(0))
         self._pattern = None
         self._translation, self._symbols, self._located = None, None, {}
+
+
+def _counts(stats: dict) -> dict:
+    """A run's counts from CasADi's statistics of it."""
+    # the direct Newton scheme evaluates the Jacobian at every linear setup (CasADi's
+    # always_recalculate_jacobian); its own call counter adds up over the runs of one
+    # integrator, so it is not the count of this run
+    setups = int(stats.get("nlinsetups", 0))
+    return {"nfev": int(stats.get("nfevals", 0)), "njev": setups, "nlu": setups,
+            "steps": int(stats.get("nsteps", 0)),
+            "rejected": int(stats.get("netfails", 0)) + int(stats.get("nncfails", 0))}
 
 
 def _bounded(cache: dict, size: int = 16) -> dict:

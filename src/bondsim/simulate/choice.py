@@ -515,10 +515,11 @@ class _Prepared:
     start, the model, the method, the stretches between the inputs' jumps and the input rows.
     `run` integrates again, stretch by stretch as `_run_casadi` did, with the same
     checks; only resolving and validating the arguments, choosing the method and sampling
-    the inputs are skipped."""
+    the inputs are skipped, and, once a stretch's integrator can no longer change (compiled
+    to C), asking for it and its buffers again (`CasadiModel.integrate`'s `bound`)."""
 
     __slots__ = ("key", "times", "p", "y0", "model", "choice", "options", "stretches", "rows",
-                 "shape", "width", "reason")
+                 "shape", "width", "reason", "bound")
 
     def __init__(self, key: tuple, res: SimResult, model: Any, choice: Choice,
                  options: SolverOptions, y0: np.ndarray, stretches: list):
@@ -531,6 +532,7 @@ class _Prepared:
         self.shape = (self.times.size, self.y0.size)
         self.width = res.y.shape[0]  # outputs
         self.reason = (None, "")
+        self.bound: list[dict] = [{} for _ in stretches]  # the integrators, once final
 
     def run(self, system: System, t: Any) -> SimResult | None:
         """The run integrated again; None when it fails (the full path then says why)."""
@@ -541,11 +543,11 @@ class _Prepared:
         y[0] = y_now = self.y0
         filled = 1
         nfev = njev = nlu = steps = rejected = 0
-        for t_now, grid, wanted in self.stretches:
+        for (t_now, grid, wanted), bound in zip(self.stretches, self.bound):
             target = y[filled:filled + grid.size] if grid.size == wanted else None
             try:
                 samples, spent = model.integrate(t_now, grid, y_now, p, options, stiff,
-                                                 out=target)
+                                                 out=target, bound=bound)
             except RuntimeError:
                 return None
             nfev += spent["nfev"]
