@@ -328,7 +328,16 @@ def _run_casadi(system: System, model: Any, times: np.ndarray, values: RunValues
     filled = 1
     t_now = t0
     counts = {"nfev": 0, "njev": 0, "nlu": 0, "steps": 0, "rejected": 0}
+    started = None
+    if system.is_dae:  # IDAS starts from Newton's root (its IDACalcIC gives up on hard loops)
+        started = _consistent_start(model, t0, y_now, p)
+        y_now = y[0] = y_now if started is None else started
     for edge in edges:
+        if system.is_dae and t_now > t0:  # after an input's jump: z on its next piece
+            found = _consistent_start(model, t_now, y_now, p)
+            y_now = y_now if found is None else found
+            if times[filled - 1] == t_now:  # the jump's instant is an output time
+                y[filled - 1] = y_now
         wanted = times[(times > t_now) & (times <= edge)]
         grid = wanted if wanted.size and wanted[-1] == edge else np.append(wanted, edge)
         grid = short_of_jump(grid, t_now, edge, t1)
@@ -349,8 +358,8 @@ def _run_casadi(system: System, model: Any, times: np.ndarray, values: RunValues
         y_now, t_now = samples[-1], float(edge)
         if counts["steps"] > options.max_steps:
             return f"the run needs more than max_steps = {options.max_steps} steps"
-    if system.is_dae:  # consistent algebraic values at the start, as IDA gives them
-        y[0, model.n_states:] = _consistent_start(model, times, y, p, options)
+    if system.is_dae and started is None:  # Newton failed: IDAS's own consistent start
+        y[0, model.n_states:] = _idas_start(model, times, y, p, options)
     if not _finite(y):
         return "the solution is not finite"
     inputs = _input_rows(model, values.signals, times)
@@ -401,10 +410,51 @@ def _input_rows(model: Any, signals: Sequence[Any], times: np.ndarray) -> np.nda
     return rows
 
 
-def _consistent_start(model: Any, times: np.ndarray, y: np.ndarray, p: list,
-                      options: SolverOptions) -> np.ndarray:
+def _residual_entries(model: Any, t: float, y: np.ndarray,
+                      p: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """The residuals of the CasADi model at ``(t, y)`` and the entries of their Jacobian in
+    the algebraic variables (at ``model.__dict__["newton_pattern"]``)."""
+    n = model.n_states
+    h = model.hoisted(p)
+    r = np.asarray(model.dae(float(t), y[:n], y[n:], h, np.zeros(0))[1],
+                   dtype=float).reshape(-1)
+    rows, cols, values, _ = model.jacobian_entries(t, y, p)
+    block = model.__dict__.get("newton_block")
+    if block is None:
+        block = model.__dict__["newton_block"] = (rows >= n) & (cols >= n)
+        model.__dict__["newton_pattern"] = (rows[block] - n, cols[block] - n)
+    return r, values[block]
+
+
+def _consistent_start(model: Any, t: float, y: np.ndarray,
+                      p: Sequence[float]) -> np.ndarray | None:
+    """`y` with its algebraic part solved from the residuals at `t` by Newton's method (the
+    routine of the Python route, `bondsim.simulate.compiled.newton_algebraic`): IDAS's own
+    initial correction (IDACalcIC) gives up on strongly nonlinear loops that Newton solves
+    from the same guess. None when Newton does not converge, for IDAS to try."""
+    from ..core.errors import ConvergenceError
+    from .compiled import newton_algebraic
+
+    def evaluate(trial: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r, values = _residual_entries(model, t, trial, p)
+        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(values))):
+            raise ConvergenceError(f"the residuals are not finite at t = {t:g}")
+        return r, values
+
+    y = np.asarray(y, dtype=float)
+    try:
+        _residual_entries(model, t, y, p)  # the pattern, before Newton reads it
+        z = newton_algebraic(evaluate, y, model.n_states, model.__dict__["newton_pattern"],
+                             t, "of the model")
+    except (ConvergenceError, RuntimeError):
+        return None
+    return np.concatenate([y[: model.n_states], z])
+
+
+def _idas_start(model: Any, times: np.ndarray, y: np.ndarray, p: list,
+                options: SolverOptions) -> np.ndarray:
     """The algebraic variables at the start that satisfy the residuals, from IDAS run over a
-    vanishing first stretch (its consistent initial values)."""
+    vanishing first stretch (its consistent initial values), where Newton did not converge."""
     first = float(times[0])
     tiny = (float(times[1]) - first) * 1e-9
     try:

@@ -54,7 +54,7 @@ from ..core.symbols import resolve_values
 from ..core.system import System
 from .codegen import python_source
 
-__all__ = ["CompiledSystem", "NewtonODE", "compile_system"]
+__all__ = ["CompiledSystem", "NewtonODE", "compile_system", "newton_algebraic"]
 
 # What generated code raises on bad numbers: ZeroDivisionError and OverflowError are
 # ArithmeticErrors, a math domain error is a ValueError, a complex value met by float() a
@@ -641,43 +641,16 @@ class CompiledSystem:
         >>> CompiledSystem(system).solve_algebraic(0.0, np.array([10.0, 0.0]), [], [])
         array([2.])
         """
-        n, m = self.n_states, self.n_algebraic
-        y = np.array(x, dtype=float)
-        rows, cols = self.newton_pattern
-        r = np.zeros(m)
-        for _ in range(max_iterations):
+        def evaluate(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             r = self.residuals(t, y, u, p)
             values = self._residuals_jacobian(t, y, u, p)
             if not (np.all(np.isfinite(r)) and np.all(np.isfinite(values))):
                 raise SimulationError(self.diagnose(t, y, u, p) or (
                     f"the residuals of {self._algebraic_names} are not finite at t = {t:g}"))
-            try:
-                if m >= config.SPARSE_FROM:
-                    from scipy.sparse import csc_matrix
-                    from scipy.sparse.linalg import spsolve
+            return r, values
 
-                    step = spsolve(csc_matrix((values, (rows, cols)), shape=(m, m)), r)
-                    if not np.all(np.isfinite(step)):
-                        raise np.linalg.LinAlgError
-                else:
-                    jac = np.zeros((m, m))
-                    jac[rows, cols] = values
-                    step = np.linalg.solve(jac, r)
-            except np.linalg.LinAlgError:
-                raise ConvergenceError(
-                    f"Newton on the algebraic variables {self._algebraic_names} met a singular "
-                    f"Jacobian at "
-                    f"t = {t:g}; the loop has no unique solution there"
-                ) from None
-            y[n:] -= step
-            if np.all(np.abs(step) <= tol * (1.0 + np.abs(y[n:]))):
-                return y[n:]
-        raise ConvergenceError(
-            f"Newton on the algebraic variables {self._algebraic_names} did not converge at "
-            f"t = {t:g} "
-            f"(residual {np.max(np.abs(r)):.3g} after {max_iterations} iterations); give z0= "
-            "a better guess"
-        )
+        return newton_algebraic(evaluate, x, self.n_states, self.newton_pattern, t,
+                                self._algebraic_names, tol, max_iterations)
 
     @functools.cached_property
     def _algebraic_names(self) -> str:
@@ -806,6 +779,84 @@ class CompiledSystem:
             message = (f"evaluating {what} at t = {t:g} failed: {type(error).__name__}: "
                        f"{error}")
         return SimulationError(message)
+
+
+def newton_algebraic(evaluate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+                     y: np.ndarray, n: int, pattern: tuple[np.ndarray, np.ndarray], t: float,
+                     names: str, tol: float = 1e-12, max_iterations: int = 50) -> np.ndarray:
+    """Newton's method on the residuals in the algebraic variables, whatever evaluates them
+    (the compiled Python code, or the CasADi route's functions).
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(y) -> (r, values)``: the residuals at ``y`` (states, then algebraic
+        variables) and the entries of their Jacobian in the algebraic variables at `pattern`.
+    y : ndarray
+        The states followed by a first guess of the algebraic variables.
+    n : int
+        The number of states.
+    pattern : tuple of ndarray
+        Rows and columns of the Jacobian's entries (in the algebraic block).
+    t : float
+        The time, for the messages.
+    names : str
+        The algebraic variables' names, for the messages.
+    tol : float, optional
+        Relative size of the last Newton step at convergence.
+    max_iterations : int, optional
+
+    Returns
+    -------
+    ndarray
+        The algebraic variables.
+
+    Raises
+    ------
+    ConvergenceError
+        When Newton's method does not converge or meets a singular Jacobian.
+
+    Examples
+    --------
+    ``z**3 + z = 10``:
+
+    >>> def evaluate(y):
+    ...     return np.array([y[1]**3 + y[1] - 10.0]), np.array([3 * y[1]**2 + 1.0])
+    >>> pattern = (np.array([0]), np.array([0]))
+    >>> newton_algebraic(evaluate, np.array([0.0, 0.0]), 1, pattern, 0.0, "z")
+    array([2.])
+    """
+    y = np.array(y, dtype=float)
+    m = y.size - n
+    rows, cols = pattern
+    r = np.zeros(m)
+    for _ in range(max_iterations):
+        r, values = evaluate(y)
+        try:
+            if m >= config.SPARSE_FROM:
+                from scipy.sparse import csc_matrix
+                from scipy.sparse.linalg import spsolve
+
+                step = spsolve(csc_matrix((values, (rows, cols)), shape=(m, m)), r)
+                if not np.all(np.isfinite(step)):
+                    raise np.linalg.LinAlgError
+            else:
+                jac = np.zeros((m, m))
+                jac[rows, cols] = values
+                step = np.linalg.solve(jac, r)
+        except np.linalg.LinAlgError:
+            raise ConvergenceError(
+                f"Newton on the algebraic variables {names} met a singular Jacobian at "
+                f"t = {t:g}; the loop has no unique solution there"
+            ) from None
+        y[n:] -= step
+        if np.all(np.abs(step) <= tol * (1.0 + np.abs(y[n:]))):
+            return y[n:]
+    raise ConvergenceError(
+        f"Newton on the algebraic variables {names} did not converge at t = {t:g} "
+        f"(residual {np.max(np.abs(r)):.3g} after {max_iterations} iterations); give z0= "
+        "a better guess"
+    )
 
 
 class NewtonODE:

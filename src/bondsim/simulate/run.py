@@ -207,6 +207,20 @@ def _consistent_start(compiled: CompiledSystem, t0: float, y: np.ndarray, u, p) 
     return np.concatenate([y[: compiled.n_states], z])
 
 
+def _short_of_jump(asked: np.ndarray, t_now: float, edge: float,
+                   t_end: float) -> tuple[float, np.ndarray]:
+    """Where a stretch from `t_now` to an input's breakpoint `edge` ends, and its output
+    times: 1e-12 of the time short of the jump (`casadi_route.short_of_jump`, the CasADi
+    route's rule), so that no step's corrector, error estimate or last stage evaluates the
+    input's next piece; the output at `edge` itself is then the state there (continuous, it
+    moves by 1e-12 of the time at most). `edge` itself at the run's end."""
+    from .casadi_route import short_of_jump
+
+    ends = asked.size and asked[-1] == edge
+    grid = short_of_jump(asked if ends else np.append(asked, edge), t_now, edge, t_end)
+    return float(grid[-1]), (grid if ends else grid[:-1])
+
+
 def _check_signals(system: System, values: RunValues, t0: float, t1: float) -> None:
     """Refuse input signals whose sampling would need unbounded work over the run."""
     from . import signals as signal_module
@@ -267,21 +281,31 @@ def _integrate(system: System, compiled: CompiledSystem, times: np.ndarray,
     log: list[EventRecord] = []
     status, message = 0, "reached the end"
     failed = None
+    t_end = float(times[-1])
     for edge in edges:
         while status == 0 and t_now < edge:
             segment = times[(times > t_now) & (times <= edge)]
+            stop, asked = _short_of_jump(segment, t_now, float(edge), t_end)
             budget = opts.max_steps - counts["steps"]
-            seg = solver.integrate(problem, t_now, float(edge), y_now, segment, opts, budget)
+            seg = solver.integrate(problem, t_now, stop, y_now, asked, opts, budget)
             for key in counts:
                 value = getattr(seg, key)
                 counts[key] = None if value is None or counts[key] is None else \
                     counts[key] + value
             first = 0 if not out_t else 1  # each stretch repeats its starting point
-            out_t.extend(seg.t[first:])
+            reached = seg.status == 0 and seg.event is None and seg.t_end == stop
+            out_t.extend(seg.t[first:] if stop == edge or not reached else
+                         np.where(seg.t[first:] == stop, float(edge), seg.t[first:]))
             out_y.extend(seg.y[first:])
             log.extend(EventRecord(compiled_events[i][0], te, ye[:n]) for i, te, ye
                        in seg.passing)
             t_now, y_now = seg.t_end, np.array(seg.y_end, dtype=float)
+            if reached and stop < edge:  # the jump's instant: the next piece starts there
+                t_now = float(edge)
+                if model is compiled and system.is_dae:  # IDA: z on the new piece
+                    y_now = _consistent_start(compiled, t_now, y_now, u, p)
+                    if out_t[-1] == t_now:
+                        out_y[-1] = y_now.copy()
             if seg.status < 0:
                 status, message = -1, _failure(seg, compiled, model, u, p)
                 failed = seg
