@@ -415,9 +415,15 @@ def _residual_entries(model: Any, t: float, y: np.ndarray,
     """The residuals of the CasADi model at ``(t, y)`` and the entries of their Jacobian in
     the algebraic variables (at ``model.__dict__["newton_pattern"]``)."""
     n = model.n_states
-    h = model.hoisted(p)
-    r = np.asarray(model.dae(float(t), y[:n], y[n:], h, np.zeros(0))[1],
-                   dtype=float).reshape(-1)
+    buffer, evaluate = model.dae.buffer()  # CasADi's numeric buffers: no matrix conversions
+    arguments = [np.array([float(t)]), np.ascontiguousarray(y[:n], dtype=float),
+                 np.ascontiguousarray(y[n:], dtype=float), model.hoisted(p).copy(),
+                 np.zeros(0)]
+    for k, array in enumerate(arguments):
+        buffer.set_arg(k, memoryview(array))
+    r = np.zeros(model.n_algebraic)
+    buffer.set_res(1, memoryview(r))  # the residuals alone
+    evaluate()
     rows, cols, values, _ = model.jacobian_entries(t, y, p)
     block = model.__dict__.get("newton_block")
     if block is None:
@@ -443,7 +449,8 @@ def _consistent_start(model: Any, t: float, y: np.ndarray,
 
     y = np.asarray(y, dtype=float)
     try:
-        _residual_entries(model, t, y, p)  # the pattern, before Newton reads it
+        if "newton_pattern" not in model.__dict__:  # the pattern, before Newton reads it
+            _residual_entries(model, t, y, p)
         z = newton_algebraic(evaluate, y, model.n_states, model.__dict__["newton_pattern"],
                              t, "of the model")
     except (ConvergenceError, RuntimeError):

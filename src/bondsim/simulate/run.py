@@ -114,7 +114,9 @@ def simulate(
         Initial states by name, symbol or position; missing ones are zero.
     inputs : mapping or sequence, optional
         Input name -> number, callable ``u(t)``, signal (`bondsim.signals`) or signal text
-        such as ``"step(1, t0=1)"``; missing inputs are zero.
+        such as ``"step(1, t0=1)"``; missing inputs are zero. The run restarts at each
+        jump of a signal; a sample at a jump's instant is on the new piece (the input's
+        value there, and the algebraic variables and outputs consistent with it).
     params : mapping, optional
         Parameter values, overriding the defaults.
     method, rtol, atol, max_step, first_step, max_steps : optional
