@@ -202,3 +202,14 @@ def test_a_strongly_nonlinear_loop_stays_on_the_casadi_route(source):
         np.testing.assert_allclose(res["q_C"], reference, rtol=0, atol=1e-8)
         np.testing.assert_allclose(res.z[0], e_reference, rtol=0, atol=1e-8)
     np.testing.assert_allclose(runs["auto"]["q_C"], runs["IDA"]["q_C"], rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_jump_off_the_output_grid_adds_no_sample(method):
+    """Output times that miss the jump are exactly the times asked for (CVODE and IDA used to
+    add the jump's instant, the end of their stretch, to the result)."""
+    t = np.linspace(0.0, 3.0, 8)
+    res = LAG.simulate(t, x0={"x": 0.0}, inputs={"u": step(1.0, t0=1.0)}, method=method,
+                       rtol=1e-8, atol=1e-11)
+    np.testing.assert_array_equal(res.t, t)
+    np.testing.assert_allclose(res["x"], _superposed(_lag, [(1.0, 1.0)], t)[0], atol=1e-7)

@@ -771,7 +771,10 @@ class SundialsIntegrator:
         status, message = 0, "reached the end"
         if event is not None:
             status, message = 1, f"stopped by an event at t = {times[-1]:.6g}"
-        return _finish(list(times), list(values), times[-1], values[-1], status, message,
+        t_end, y_end = times[-1], values[-1]
+        if event is None and times.size > 1 and not (t_out.size and t_out[-1] == t1):
+            times, values = times[:-1], values[:-1]  # the stretch's end, not an output time
+        return _finish(list(times), list(values), t_end, y_end, status, message,
                        event, passing, counts)
 
     def _stepped(self, problem: Problem, t0: float, t1: float, y0: np.ndarray,
