@@ -108,12 +108,12 @@ def test_the_python_route_ends_a_stretch_short_of_a_jump(method):
     assert error < {"BDF": 1.2e-6, "CVODE": 3e-6, "RK45": 1e-6}[method]  # 0.9, 2.1, 0.12e-6
 
 
-@pytest.mark.parametrize("method", ["auto", "IDA", "BDF"])
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("name", list(SIGNALS))
 def test_an_rlc_dae_follows_its_closed_form_across_jumps(name, method):
     """Series RLC with the current and the inductor voltage algebraic: IDAS (the CasADi route),
-    IDA and BDF with Newton on the residuals; the inductor voltage jumps with the source, and
-    at a jump's instant it is on the new piece on every route."""
+    IDA, and the ODE methods with Newton on the residuals; the inductor voltage jumps with the
+    source, and at a jump's instant it is on the new piece on every route."""
     signal, jumps = SIGNALS[name]
     res = _run(RLC, signal, method)
     assert res.stats.route == ("casadi" if method == "auto" else "python")
@@ -135,7 +135,7 @@ def test_the_routes_agree_with_each_other_across_jumps(system):
     signal, _ = SIGNALS["piecewise"]
     fast = _run(system, signal, "auto")
     assert fast.stats.route == "casadi"
-    methods = ["BDF", "LSODA", "RK45", "CVODE", "IDA"] if system is LAG else ["IDA", "BDF"]
+    methods = ["BDF", "LSODA", "RK45", "CVODE", "IDA"]
     for method in methods:
         res = _run(system, signal, method)
         for name in [s.name for s in (*system.states, *system.algebraic, *system.outputs)]:
