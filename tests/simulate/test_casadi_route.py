@@ -14,6 +14,7 @@ import bondsim.config as config
 from bondsim.signals import damped_sine, impulse, ramp, sine, step, table
 from bondsim.simulate import choice as choice_module
 from bondsim.simulate.casadi_route import CasadiModel, Unsupported, casadi_model
+from bondsim.simulate.jit import wait_for_compilations
 from bondsim.simulate.options import SolverOptions
 
 pytest.importorskip("casadi")
@@ -189,13 +190,17 @@ def test_a_repeated_run_is_compiled_to_c_with_the_same_numbers(monkeypatch):
     system = oscillator(nonlinear=True)
     run = {"x0": {"x": 1.0}, "inputs": {"F": sine(2.0)}}
     first, second = system.simulate(10, **run), system.simulate(10, **run)
-    assert "compiled to C when run again" in first.stats["reason"]
-    assert "compiled to C with" in second.stats["reason"]
-    np.testing.assert_array_equal(first.x, second.x)  # the same arithmetic, bitwise
+    assert "compiled to C in the background when run again" in first.stats["reason"]
+    assert "being compiled to C in the background" in second.stats["reason"]
+    assert wait_for_compilations()
+    third = system.simulate(10, **run)
+    assert "compiled to C with" in third.stats["reason"]
+    for res in (second, third):
+        np.testing.assert_array_equal(first.x, res.x)  # the same arithmetic, bitwise
     again = pickle.loads(pickle.dumps(system))  # another process's System: the disk cache
-    third = again.simulate(10, **run)
-    assert "loaded from the disk cache" in third.stats["reason"]
-    np.testing.assert_array_equal(first.x, third.x)
+    fourth = again.simulate(10, **run)
+    assert "loaded from the disk cache" in fourth.stats["reason"]
+    np.testing.assert_array_equal(first.x, fourth.x)
 
 
 def test_a_pickled_model_runs_the_same():

@@ -22,14 +22,16 @@ time and the expression at fault.
 
 from __future__ import annotations
 
+import contextlib
 import contextvars
 import functools
 import hashlib
+import itertools
 import math
 import os
+import shlex
 import shutil
 import tempfile
-import time
 import weakref
 from collections.abc import Sequence
 from dataclasses import replace
@@ -364,6 +366,16 @@ def _compiler() -> str | None:
 _COMPILING = contextvars.ContextVar("bondsim_casadi_compiling", default=True)
 
 
+# The run (1: the first, 2: the first met again) of a model, parameters and times from which
+# its integrator is compiled to C in the background; at most _MAX_PENDING compilations run
+# at once; gcc's flags besides -fPIC -shared (its default -O0: -O1 and -O2 took 2-8 s on the
+# 256-state ladder for no measurable gain).
+_COMPILE_FROM_RUN = 2
+_MAX_PENDING = 2
+_FLAGS: tuple[str, ...] = ()
+_LOADS = itertools.count()
+
+
 class without_compilation:  # noqa: N801 - a context manager read as a phrase
     """Runs inside this context take CasADi's virtual machine only (no C compilation, no
     disk cache), as a sweep's runs do.
@@ -460,6 +472,8 @@ class CasadiModel:
         self._integrators: dict = {}
         self._compiled: dict = {}
         self._seen: dict = {}
+        self._jobs: dict = {}  # compilations to C running in the background, by run
+        self._failed: dict = {}  # why a run's compilation failed (not tried again)
         self._last: tuple = (None, np.zeros(0))
         self._pattern: tuple | None = None
         self._translation: _Translation | None = translation
@@ -765,30 +779,31 @@ class CasadiModel:
 
         The first run of a grid gets an integrator of CasADi's virtual machine, with the
         parameters as an input (cached: a sweep reuses it run after run). A run met again
-        with the same parameters gets an integrator compiled to C with them as constants
+        with the same parameters starts compiling an integrator with them as constants to C
+        in the background, and the runs after it take that integrator once it is ready
         (also kept on disk, where the next process finds it at its first run)."""
         key = (t0, hashlib.sha1(times.tobytes()).hexdigest(), times.size, options.rtol,
                options.atol, options.max_step, options.first_step, options.max_steps, stiff)
-        if self.jit and _COMPILING.get():
+        if self.jit and _COMPILING.get():  # `_folded` says which integrator runs, and why
             folded_key = key + (h.tobytes(),)
             found = self._compiled.get(folded_key)
             if found is not None:
                 return found, True
-            seen = self._seen.get(folded_key, 0) + 1
-            self._seen[folded_key] = seen
-            solver = self._folded(folded_key, t0, times, options, stiff, h, compile=seen > 1)
+            seen = self._seen.pop(folded_key, 0) + 1
+            _bounded(self._seen)[folded_key] = seen
+            solver = self._folded(folded_key, t0, times, options, stiff, h,
+                                  compile=seen >= _COMPILE_FROM_RUN)
             if solver is not None:
                 _bounded(self._compiled)[folded_key] = solver
                 return solver, True
+        else:
+            self.reason = "CasADi's virtual machine"
         found = self._integrators.get(key)
         if found is not None:
-            self.reason = "CasADi's virtual machine"
             return found, False
         solver = self.ca.integrator("bondsim", self._plugin, self.dae, t0, times,
                                     self._options(options, stiff, times.size))
         _bounded(self._integrators)[key] = solver
-        if not self.jit:
-            self.reason = "CasADi's virtual machine"
         return solver, False
 
     @property
@@ -814,52 +829,112 @@ class CasadiModel:
     def _folded(self, key: tuple, t0: float, times: np.ndarray, options: SolverOptions,
                 stiff: bool, h: np.ndarray, compile: bool) -> Any:
         """The compiled integrator with the parameters folded in: from the disk cache, or
-        compiled now when `compile`; None when there is neither (or no compiler)."""
-        ca = self.ca
+        from a compilation in the background once it is done; None until then (and without
+        a compiler). With `compile`, a compilation not yet started is started: its C source
+        written here, the compiler run as a child process (`bondsim.simulate.jit`)."""
         digest = self._digest.copy()
         digest.update(repr(key[:1] + key[2:-1]).encode() + times.tobytes() + h.tobytes())
         name = digest.hexdigest()[:32]
         folder = _cache_folder()
-        path = os.path.join(folder, f"casadi-{name}.bin") if folder else None
-        if path and os.path.exists(path):
-            try:
-                with open(path, encoding="ascii") as handle:
-                    solver = ca.Function.deserialize(handle.read())
-                os.utime(path)  # recently used: kept when the cache is pruned
+        path = os.path.join(folder, f"casadi-{name}.so") if folder else None
+        job = self._jobs.get(key)
+        if job is None and path and os.path.exists(path):
+            solver = self._load(path, self._folded_dae(h), t0, times,
+                                self._options(options, stiff, times.size))
+            if solver is not None:
+                with contextlib.suppress(OSError):
+                    os.utime(path)  # recently used: kept when the cache is pruned
                 self.reason = "an integrator compiled to C, loaded from the disk cache"
                 return solver
-            except (OSError, RuntimeError, UnicodeDecodeError):
-                pass  # a damaged entry is compiled again
+            # a damaged entry is compiled again
         compiler = _compiler()
-        if not compile or compiler is None:
-            self.reason = ("CasADi's virtual machine (" + ("no C compiler found" if compiler
-                           is None else "compiled to C when run again with the same "
-                           "parameters and times") + ")")
+        if key in self._failed or compiler is None or (job is None and not compile):
+            self.reason = self._failed.get(key) or (
+                "CasADi's virtual machine (" + ("no C compiler found" if compiler is None
+                else "compiled to C in the background when run again with the same "
+                "parameters and times") + ")")
             return None
-        plain = self.dae
-        args = plain.sx_in()
-        values = plain.call([args[0], args[1], args[2], ca.DM(h), args[4]])
-        empty = ca.SX.sym("p", 0)
-        dae = ca.Function("bondsim_dae", [args[0], args[1], args[2], empty, args[4]], values,
-                          ca.dyn_in(), ca.dyn_out())
-        opts = self._options(options, stiff, times.size) | {
-            "jit": True, "compiler": "shell", "jit_serialize": "embed",
-            "jit_options": {"compiler": compiler, "verbose": False,
-                            "directory": _work_folder() + os.sep},
-            "jit_name": f"bondsim_{name[:16]}", "jit_temp_suffix": True}
-        start = time.perf_counter()
-        try:
-            solver = ca.integrator("bondsim", self._plugin, dae, t0, times, opts)
-        except RuntimeError as error:
-            text = str(error).strip().splitlines()
-            self.reason = f"CasADi's virtual machine (the C compiler failed: " \
-                          f"{text[-1] if text else 'no message'})"
+        dae = self._folded_dae(h)
+        opts = self._options(options, stiff, times.size)
+        if job is None:
+            self._start_compiling(key, name, compiler, dae, t0, times, opts)
             return None
-        elapsed = time.perf_counter() - start
-        self.reason = f"an integrator compiled to C with {compiler} in {elapsed:.2f} s"
+        done = job.poll()
+        if done is None:
+            self.reason = ("CasADi's virtual machine (the integrator is being compiled to C "
+                           "in the background)")
+            return None
+        del self._jobs[key]
+        solver = self._load(job.library, dae, t0, times, opts) if done else None
+        if solver is None:
+            error = job.error or "the compiled library could not be loaded"
+            self._failed[key] = f"CasADi's virtual machine (the C compiler failed: {error})"
+            self.reason = self._failed[key]
+            return None
+        self.reason = (f"an integrator compiled to C with {compiler} in the background "
+                       f"({job.elapsed:.2f} s)")
         if path:
-            _store(folder, path, solver.serialize())
+            _store(folder, path, job.library)
         return solver
+
+    def _folded_dae(self, h: np.ndarray) -> Any:
+        """The DAE function with the hoisted parameter values as constants."""
+        ca = self.ca
+        args = self.dae.sx_in()
+        values = self.dae.call([args[0], args[1], args[2], ca.DM(h), args[4]])
+        return ca.Function("bondsim_dae", [args[0], args[1], args[2], ca.SX.sym("p", 0),
+                                           args[4]], values, ca.dyn_in(), ca.dyn_out())
+
+    def _start_compiling(self, key: tuple, name: str, compiler: str, dae: Any, t0: float,
+                         times: np.ndarray, opts: dict) -> None:
+        """Write the C source of the integrator's functions (what CasADi's JIT would compile)
+        and start the compiler on it in a child process."""
+        from .jit import _PENDING, Compilation, work_folder
+
+        if len(_PENDING) >= _MAX_PENDING:
+            self.reason = (f"CasADi's virtual machine ({len(_PENDING)} compilations to C "
+                           "already pending in this process)")
+            return
+        ca = self.ca
+        try:
+            integrator = ca.integrator("bondsim", self._plugin, dae, t0, times, opts)
+            generator = ca.CodeGenerator(f"bondsim_{name}")
+            for function in integrator.get_function():
+                generator.add(integrator.get_function(function))
+            source = generator.generate(work_folder() + os.sep)
+            library = os.path.join(work_folder(), f"bondsim_{name}.so")
+            self._jobs[key] = Compilation(source, library, compiler, _FLAGS)
+        except (RuntimeError, OSError) as error:
+            text = str(error).strip().splitlines()
+            self._failed[key] = (f"CasADi's virtual machine (the C compiler could not start: "
+                                 f"{text[-1] if text else 'no message'})")
+            self.reason = self._failed[key]
+            return
+        self.reason = ("CasADi's virtual machine (the integrator is being compiled to C in "
+                       "the background)")
+
+    def _load(self, library: str, dae: Any, t0: float, times: np.ndarray,
+              opts: dict) -> Any:
+        """The integrator of CasADi's JIT on a compiled `library` (made from the source that
+        `_start_compiling` wrote for the same `dae`, times and options): CasADi writes that
+        source again, its "compiler" does nothing and its "linker" copies the library; None
+        when the library does not load."""
+        from .jit import work_folder
+
+        name = f"bondsim_{os.getpid()}_{next(_LOADS)}"
+        opts = opts | {
+            "jit": True, "compiler": "shell", "jit_name": name, "jit_temp_suffix": False,
+            "jit_cleanup": False,
+            "jit_options": {"compiler": "true", "verbose": False, "cleanup": False,
+                            "linker": "sh -c 'cp \"$0\" \"$3\"' " + shlex.quote(library),
+                            "directory": work_folder() + os.sep}}
+        try:
+            return self.ca.integrator("bondsim", self._plugin, dae, t0, times, opts)
+        except RuntimeError:
+            return None
+        finally:  # CasADi's copy of the source, in the current folder: not needed
+            with contextlib.suppress(OSError):
+                os.remove(f"{name}.c")
 
     def outputs_at(self, t: np.ndarray, y: np.ndarray, p: Sequence[float]) -> np.ndarray:
         """The outputs at each time (one row per time), in one call of the mapped function.
@@ -892,8 +967,8 @@ class CasadiModel:
         value = mapped(t.reshape(1, -1), y[:, :n].T, y[:, n:].T, p_all)
         return np.asarray(value, dtype=float).reshape(width, count).T
 
-    _TRANSIENT = ("ca", "_integrators", "_compiled", "_seen", "_last", "_pattern", "_digest",
-                  "_translation", "_symbols", "_located", "choices")
+    _TRANSIENT = ("ca", "_integrators", "_compiled", "_seen", "_jobs", "_failed", "_last",
+                  "_pattern", "_digest", "_translation", "_symbols", "_located", "choices")
 
     def __getstate__(self) -> dict:
         state = {k: v for k, v in self.__dict__.items() if k not in self._TRANSIENT}
@@ -908,6 +983,7 @@ class CasadiModel:
         self._digest = hashlib.sha256(digest.encode())
         self._system = lambda: None
         self._integrators, self._compiled, self._seen = {}, {}, {}
+        self._jobs, self._failed = {}, {}
         self._last = (None, np.zeros(0))
         self._pattern = None
         self._translation, self._symbols, self._located = None, None, {}
@@ -920,17 +996,17 @@ def _bounded(cache: dict, size: int = 16) -> dict:
     return cache
 
 
-def _store(folder: str, path: str, text: str) -> None:
-    """Write a compiled integrator to the disk cache (atomically), then prune the cache to
+def _store(folder: str, path: str, library: str) -> None:
+    """Copy a compiled library into the disk cache (atomically), then prune the cache to
     `bondsim.config.JIT_CACHE_MB`, least recently used first."""
     try:
         os.makedirs(folder, mode=0o700, exist_ok=True)
         handle, temporary = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(handle, "w", encoding="ascii") as stream:
-            stream.write(text)
+        os.close(handle)
+        shutil.copyfile(library, temporary)
         os.replace(temporary, path)
         entries = [os.path.join(folder, f) for f in os.listdir(folder)
-                   if f.startswith("casadi-") and f.endswith(".bin")]
+                   if f.startswith("casadi-") and f.endswith((".so", ".bin"))]
         entries.sort(key=os.path.getmtime)
         total = sum(os.path.getsize(f) for f in entries)
         while entries and total > config.JIT_CACHE_MB * 2**20:
@@ -939,12 +1015,6 @@ def _store(folder: str, path: str, text: str) -> None:
             os.remove(oldest)
     except OSError:
         pass  # no disk cache: the next process compiles again
-
-
-@functools.lru_cache(maxsize=1)
-def _work_folder() -> str:
-    """A temporary folder of this process for the compiler's files (never the current one)."""
-    return tempfile.mkdtemp(prefix="bondsim-jit-")
 
 
 def _cache_folder() -> str | None:
