@@ -13,9 +13,11 @@ the process's folder of generated files is removed.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import functools
 import os
 import shutil
+import signal
 import subprocess
 import tempfile
 import time
@@ -79,7 +81,7 @@ class Compilation:
             self._process = subprocess.Popen(
                 [compiler, "-fPIC", "-shared", *flags, source, "-o", library],
                 stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                cwd=os.path.dirname(library) or None)
+                cwd=os.path.dirname(library) or None, start_new_session=True)
         _reap()
         _PENDING.append(self)
 
@@ -155,7 +157,9 @@ class Compilation:
         True
         """
         if self._process.poll() is None:
-            self._process.kill()
+            # the compiler and the programs it started (cc1, as): their own process group
+            with contextlib.suppress(OSError):
+                os.killpg(self._process.pid, signal.SIGKILL)
         self._process.wait()
         self._finished(self._process.returncode)
 

@@ -1,0 +1,166 @@
+"""Compilation to C in the background (`bondsim.simulate.jit`): runs never wait for the
+compiler, the compiled integrator gives the virtual machine's numbers bitwise, a missing or
+failing compiler leaves the runs on the virtual machine with the reason, sweeps never
+compile, and nothing is left behind at exit (no compiler process, no file)."""
+
+import os
+import pickle
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import bondsim as bs
+import bondsim.config as config
+from bondsim.signals import sine
+from bondsim.simulate import casadi_route
+from bondsim.simulate.casadi_route import without_compilation
+from bondsim.simulate.jit import _PENDING, wait_for_compilations
+
+pytest.importorskip("casadi")
+
+x, v, k, b, F = sp.symbols("x v k b F")
+RUN = {"x0": {"x": 1.0}, "inputs": {"F": sine(2.0)}}
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    monkeypatch.setattr(config, "JIT_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(config, "JIT_FROM", 1)
+    monkeypatch.chdir(tmp_path)  # CasADi's copy of the source must not stay here
+    yield
+    assert wait_for_compilations(timeout=60.0)
+
+
+def duffing(stiffness=4.0):
+    """m = 1: x'' = -k x - x^3 - b x' + F (a fresh System: a model of its own)."""
+    return bs.System([x, v], [v, -k * x - x**3 - b * v + F], inputs=[F],
+                     params={k: stiffness, b: 0.5})
+
+
+def gated_compiler(tmp_path):
+    """A compiler that waits for a file to appear, then runs the real one."""
+    gate = tmp_path / "gate"
+    script = tmp_path / "slow-cc"
+    script.write_text(f'#!/bin/sh\nwhile [ ! -e "{gate}" ]; do sleep 0.02; done\n'
+                      f'exec {casadi_route._compiler()} "$@"\n')
+    script.chmod(0o700)
+    return str(script), gate
+
+
+def group_is_gone(group, within=5.0):
+    """Whether no process is left in the compiler's process group (its killed members may
+    stay zombies for a moment, until their new parent reaps them)."""
+    end = time.monotonic() + within
+    while time.monotonic() < end:
+        try:
+            os.killpg(group, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def test_runs_do_not_wait_for_the_compiler(tmp_path, monkeypatch):
+    if casadi_route._compiler() is None:
+        pytest.skip("no C compiler")
+    script, gate = gated_compiler(tmp_path)
+    monkeypatch.setattr(casadi_route, "_compiler", lambda: script)
+    system = duffing()
+    runs = [system.simulate(10, **RUN) for _ in range(4)]  # the compiler is held back
+    assert "compiled to C in the background when run again" in runs[0].stats["reason"]
+    for res in runs[1:]:
+        assert "being compiled to C in the background" in res.stats["reason"]
+    assert not wait_for_compilations(timeout=0.05)  # still held back: pending
+    gate.touch()
+    assert wait_for_compilations(timeout=60.0)
+    compiled = system.simulate(10, **RUN)
+    assert f"compiled to C with {script} in the background" in compiled.stats["reason"]
+    for res in runs[1:] + [compiled]:
+        np.testing.assert_array_equal(runs[0].x, res.x)  # bitwise
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".c")]
+    entries = os.listdir(config.JIT_CACHE)
+    assert len(entries) == 1 and entries[0].startswith("casadi-") and entries[0].endswith(".so")
+    again = pickle.loads(pickle.dumps(system)).simulate(10, **RUN)  # as a new process would
+    assert "loaded from the disk cache" in again.stats["reason"]
+    np.testing.assert_array_equal(runs[0].x, again.x)
+
+
+def test_without_a_compiler_the_runs_stay_on_the_virtual_machine(monkeypatch):
+    monkeypatch.setattr(casadi_route, "_compiler", lambda: None)
+    system = duffing()
+    runs = [system.simulate(5, **RUN) for _ in range(3)]
+    for res in runs:
+        assert res.stats["route"] == "casadi" and "no C compiler found" in res.stats["reason"]
+    assert not _PENDING
+
+
+def test_a_failing_compiler_is_reported_and_not_tried_again(tmp_path, monkeypatch):
+    script = tmp_path / "broken-cc"
+    script.write_text("#!/bin/sh\necho 'fatal error: out of disk space' >&2\nexit 1\n")
+    script.chmod(0o700)
+    monkeypatch.setattr(casadi_route, "_compiler", lambda: str(script))
+    system = duffing()
+    first = system.simulate(5, **RUN)
+    system.simulate(5, **RUN)  # starts the compiler
+    assert wait_for_compilations(timeout=30.0)
+    for _ in range(2):
+        res = system.simulate(5, **RUN)
+        assert "the C compiler failed: fatal error: out of disk space" in res.stats["reason"]
+        assert not _PENDING  # not started again
+        np.testing.assert_array_equal(first.x, res.x)
+
+
+def test_a_compiler_that_cannot_start_is_reported(monkeypatch):
+    monkeypatch.setattr(casadi_route, "_compiler", lambda: "/nonexistent/cc")
+    system = duffing()
+    system.simulate(5, **RUN)
+    res = system.simulate(5, **RUN)
+    assert "the C compiler could not start" in res.stats["reason"]
+    assert "the C compiler could not start" in system.simulate(5, **RUN).stats["reason"]
+
+
+def test_runs_without_compilation_never_start_the_compiler():
+    system = duffing()
+    with without_compilation():  # as a sweep's runs
+        for _ in range(3):
+            res = system.simulate(5, **RUN)
+            assert res.stats["reason"].endswith("CasADi's virtual machine")
+    assert not _PENDING
+    sweep = bs.sweep(duffing(3.0), {"k": [3.0, 3.0, 3.0]}, 5.0, {"x": "final(x)"},
+                     processes=1, progress=False, **RUN)
+    assert list(sweep["error"]) == [""] * 3 and len(set(sweep["x"])) == 1
+    assert not _PENDING
+
+
+def test_nothing_is_left_behind_at_exit(tmp_path):
+    """A process that exits while its compiler runs stops it and removes its files."""
+    if casadi_route._compiler() is None:
+        pytest.skip("no C compiler")
+    script, _ = gated_compiler(tmp_path)  # never opened: the compiler runs until stopped
+    program = textwrap.dedent(f"""
+        import sympy as sp
+        import bondsim as bs, bondsim.config as config
+        from bondsim.signals import sine
+        from bondsim.simulate import casadi_route, jit
+        config.JIT_FROM, config.JIT_CACHE = 1, {str(tmp_path / "cache")!r}
+        casadi_route._compiler = lambda: {script!r}
+        x, v = sp.symbols("x v")
+        system = bs.System([x, v], [v, -x - x**3])
+        for _ in range(2):
+            system.simulate(5.0, x0={{"x": 1.0}})
+        print(jit.work_folder(), jit._PENDING[0]._process.pid)
+    """)
+    source = os.path.dirname(os.path.dirname(bs.__file__))  # this bondsim, wherever it is
+    env = {**os.environ, "PYTHONPATH": source}
+    done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,
+                          timeout=120, cwd=tmp_path, env=env)
+    assert done.returncode == 0, done.stderr
+    folder, pid = done.stdout.split()
+    assert not os.path.exists(folder)
+    assert group_is_gone(int(pid))  # the compiler was stopped, and what it started
+    assert sorted(os.listdir(tmp_path)) == ["slow-cc"]  # no source, no cache entry
