@@ -12,15 +12,21 @@ Baselines in the same process: CasADi's ``cvodes`` integrator on a hand-written 
 its Jacobian on scipy's LSODA. bondsim runs with nothing set beyond the model (the default
 ``method="auto"``). Accuracy is the largest state error against a tight reference (CasADi
 CVODES at rtol 1e-12, atol 1e-14). First calls are timed from a model not seen before in the
-process, with an empty disk cache (a fresh ``bondsim.config.JIT_CACHE`` folder), code
-generation and compilation included; CasADi's first call includes its JIT compilation.
+process, with an empty disk cache (a fresh ``bondsim.config.JIT_CACHE`` folder), in rounds:
+bondsim's calls 1, 2 and 3 back to back (the second writes the C source and starts the
+compiler in the background), then calls until one runs the compiled integrator; CasADi's
+first call includes its JIT compilation (the CPU time of this process does not count the
+compiler's: it is a child process, for CasADi as for bondsim).
 
-Run: ``python benchmarks/casadi_comparison.py [--repeat 7] [--markdown]``.
+Run: ``python benchmarks/casadi_comparison.py [--repeat 7] [--first-rounds 3]
+[--compile-from 1|2]`` (``--compile-from 1``: compile from the first run on, to compare;
+``--repeat 0``: the first calls only).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import tempfile
 import time
@@ -34,6 +40,8 @@ from scipy.integrate import solve_ivp
 import bondsim as bs
 import bondsim.config as config
 from bondsim.signals import sine
+from bondsim.simulate import casadi_route
+from bondsim.simulate.jit import wait_for_compilations
 
 R, L, C = 1.0, 0.5, 0.2
 M, K, EPS, B = 1.0, 4.0, 0.5, 0.1
@@ -187,32 +195,66 @@ def median_ratio(label: str) -> float:
     return float(np.median(np.array(ours) / np.array(theirs)))
 
 
-def measure(label: str, make, repeat: int) -> dict:
+def compiled_code(reason: str) -> bool:
+    """Whether a run's reason says it ran an integrator compiled to C."""
+    return "an integrator compiled to C" in reason
+
+
+def cpu_with_children() -> float:
+    """CPU time of this process and of its children that ended (a compiler it waited for)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def first_calls(make, run: dict, size: int, casadi_ode) -> dict:
+    """One round of first calls: wall and CPU time of bondsim's calls 1, 2 and 3 on a System
+    not seen before (an empty disk cache), the call (and the time from the first call's
+    start) at which compiled code first runs, calls made back to back until then; and
+    CasADi's first call with its JIT."""
+    previous = config.JIT_CACHE
+    y0 = np.zeros(size)
+    with tempfile.TemporaryDirectory() as folder:
+        config.JIT_CACHE = folder
+        fresh, _, _, _, _, _ = make()
+        calls, reasons = [], []
+        begin, total = time.perf_counter(), cpu_with_children()
+        while len(calls) < 3 or (not compiled_code(reasons[-1])
+                                 and time.perf_counter() - begin < 60.0):
+            start, cpu = time.perf_counter(), time.process_time()
+            res = fresh.simulate(T_EVAL, **run)
+            calls.append((time.perf_counter() - start, time.process_time() - cpu))
+            reasons.append(res.stats["reason"].rsplit("; ", 1)[-1])
+        ready = time.perf_counter() - begin
+        wait_for_compilations()
+        config.JIT_CACHE = previous
+    spent = cpu_with_children() - total  # bondsim's calls and its compiler, CPU
+    start, cpu = time.perf_counter(), cpu_with_children()
+    jitted = casadi_integrator(casadi_ode, size, jit=True)
+    jitted(x0=y0)
+    casadi = (time.perf_counter() - start, cpu_with_children() - cpu)
+    compiled = next((i for i, r in enumerate(reasons) if compiled_code(r)), None)
+    return {"calls": calls, "reasons": reasons, "casadi": casadi, "ready": ready,
+            "spent": spent,
+            "compiled_at": None if compiled is None else compiled + 1}
+
+
+def measure(label: str, make, repeat: int, first_rounds: int = 3) -> dict:
     system, run, names, casadi_ode, numpy_rhs, numpy_jac = make()
     size = len(names)
     y0 = np.zeros(size)
     reference = casadi_integrator(casadi_ode, size, jit=False, rtol=1e-12, atol=1e-14)
     exact = np.hstack([y0[:, None], np.asarray(reference(x0=y0)["xf"])])
 
-    # first calls: bondsim from a fresh System and an empty disk cache; CasADi with its JIT
-    previous = config.JIT_CACHE
-    with tempfile.TemporaryDirectory() as folder:
-        config.JIT_CACHE = folder
-        fresh, _, _, _, _, _ = make()
-        start = time.perf_counter()
-        first = fresh.simulate(T_EVAL, **run)
-        ours_first = time.perf_counter() - start
-        start = time.perf_counter()
-        fresh.simulate(T_EVAL, **run)  # the same run again: compiled to C now
-        ours_second = time.perf_counter() - start
-        config.JIT_CACHE = previous
-    start = time.perf_counter()
+    # first calls: bondsim from a fresh System and an empty disk cache, its calls 1, 2, 3
+    # back to back, then calls until the one that runs compiled code; CasADi with its JIT
+    firsts = [first_calls(make, run, size, casadi_ode) for _ in range(first_rounds)]
+    if not repeat:  # the first calls only
+        return {"model": label, "states": size, "firsts": firsts}
+    for _ in range(2):  # compiled (or loaded) outside the timing
+        system.simulate(T_EVAL, **run)
+    wait_for_compilations()
+    res = system.simulate(T_EVAL, **run)
     jitted = casadi_integrator(casadi_ode, size, jit=True)
-    jitted(x0=y0)
-    casadi_first = time.perf_counter() - start
-    del first
-
-    res = system.simulate(T_EVAL, **run)  # compiled (or loaded) once, outside the timing
     plain = casadi_integrator(casadi_ode, size, jit=False)
     # interleaved, best of `repeat` each: the machine's load drifts during a measurement
     ours, theirs, theirs_plain = interleaved(
@@ -229,7 +271,7 @@ def measure(label: str, make, repeat: int) -> dict:
         "method": res.stats["method"], "reason": res.stats["reason"],
         "ours": ours[0], "casadi": theirs[0], "casadi_vm": theirs_plain[0], "numpy": hand,
         "ours_cpu": ours[1], "casadi_cpu": theirs[1], "median_ratio": median_ratio(label),
-        "ours_first": ours_first, "ours_second": ours_second, "casadi_first": casadi_first,
+        "firsts": firsts,
         "err_ours": float(np.max(np.abs(ours_x - exact))),
         "err_casadi": float(np.max(np.abs(casadi_x - exact))),
         "err_numpy": float(np.max(np.abs(hand_x - exact))),
@@ -239,37 +281,67 @@ def measure(label: str, make, repeat: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15)
+    parser.add_argument("--first-rounds", type=int, default=3)
+    parser.add_argument("--compile-from", type=int, default=None,
+                        help="the run from which the integrator is compiled (1 or 2)")
     parser.add_argument("--markdown", action="store_true")
     args = parser.parse_args()
+    if args.compile_from is not None:
+        casadi_route._COMPILE_FROM_RUN = args.compile_from
     models = [("RLC ladder, 16 sections", lambda: ladder_model(16)),
               ("RLC ladder, 128 sections", lambda: ladder_model(128)),
               ("Duffing chain, 20 masses", lambda: duffing_model(20))]
     print(f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, "
           f"casadi {ca.__version__}, bondsim {getattr(bs, '__version__', '')}, "
           f"{time.strftime('%Y-%m-%d', time.gmtime())}")
-    rows = [measure(label, make, args.repeat) for label, make in models]
+    rows = [measure(label, make, args.repeat, args.first_rounds) for label, make in models]
+    steady = [r for r in rows if "ours" in r]
     print("\n| model | states | bondsim default (ms) | CasADi cvodes JIT (ms) | ratio | "
           "ratio of CPU times | median of the rounds' CPU ratios | CasADi without JIT (ms) | "
           "numpy RHS, LSODA (ms) |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for r in rows:
+    for r in steady:
         print(f"| {r['model']} | {r['states']} | {1e3 * r['ours']:.1f} | {1e3 * r['casadi']:.1f} "
               f"| {r['ours'] / r['casadi']:.2f} | {r['ours_cpu'] / r['casadi_cpu']:.2f} | "
               f"{r['median_ratio']:.2f} | "
               f"{1e3 * r['casadi_vm']:.1f} | {1e3 * r['numpy']:.1f} |")
-    print("\n| model | bondsim first call (s) | CasADi first call with JIT (s) | ratio | "
-          "bondsim second call, compiles to C (s) |")
+    print("\nFirst calls, wall s, each round: bondsim's calls 1, 2, 3 on a new System with an "
+          "empty disk cache (CPU s of this process in brackets), CasADi's first call with JIT "
+          "(CPU s with its compiler's in brackets), the ratios of the wall times to it, the "
+          "call at which compiled code first ran (s from the first call's start), and the CPU "
+          "s of bondsim's calls up to then with its compiler's")
+    print("\n| model | round | call 1 | call 2 | call 3 | CasADi first with JIT | 1 / CasADi | "
+          "(1 + 2) / CasADi | (1 + 2 + 3) / CasADi | slowest call / CasADi | compiled from | "
+          "CPU up to then |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in rows:
+        for k, f in enumerate(r["firsts"]):
+            (w1, c1), (w2, c2), (w3, c3) = f["calls"][:3]
+            cw, cc = f["casadi"]
+            at = "never" if f["compiled_at"] is None else \
+                f"call {f['compiled_at']} ({f['ready']:.2f} s)"
+            print(f"| {r['model']} | {k + 1} | {w1:.3f} ({c1:.3f}) | {w2:.3f} ({c2:.3f}) | "
+                  f"{w3:.3f} ({c3:.3f}) | {cw:.3f} ({cc:.3f}) | {w1 / cw:.2f} | "
+                  f"{(w1 + w2) / cw:.2f} | {(w1 + w2 + w3) / cw:.2f} | "
+                  f"{max(w1, w2, w3) / cw:.2f} | {at} | {f['spent']:.2f} |")
+    print("\nMedians over the rounds of the wall-time ratios to CasADi's first call with JIT:")
+    print("\n| model | 1 / CasADi | (1 + 2) / CasADi | (1 + 2 + 3) / CasADi | "
+          "slowest call / CasADi |")
     print("|---|---:|---:|---:|---:|")
     for r in rows:
-        print(f"| {r['model']} | {r['ours_first']:.2f} | {r['casadi_first']:.2f} | "
-              f"{r['ours_first'] / r['casadi_first']:.2f} | {r['ours_second']:.2f} |")
+        cells = []
+        for upto, op in ((1, sum), (2, sum), (3, sum), (3, max)):
+            wall = np.median([op(w for w, _ in f["calls"][:upto]) / f["casadi"][0]
+                              for f in r["firsts"]])
+            cells.append(f"{wall:.2f}")
+        print(f"| {r['model']} | " + " | ".join(cells) + " |")
     print("\n| model | error bondsim | error CasADi | error numpy/LSODA |")
     print("|---|---:|---:|---:|")
-    for r in rows:
+    for r in steady:
         print(f"| {r['model']} | {r['err_ours']:.1e} | {r['err_casadi']:.1e} | "
               f"{r['err_numpy']:.1e} |")
     print()
-    for r in rows:
+    for r in steady:
         print(f"- {r['model']}: route {r['route']}, {r['method']}: {r['reason']}")
 
 

@@ -889,7 +889,7 @@ class CasadiModel:
                          times: np.ndarray, opts: dict) -> None:
         """Write the C source of the integrator's functions (what CasADi's JIT would compile)
         and start the compiler on it in a child process."""
-        from .jit import _PENDING, Compilation, work_folder
+        from .jit import _PENDING, Compilation, without_duplicates, work_folder
 
         if len(_PENDING) >= _MAX_PENDING:
             self.reason = (f"CasADi's virtual machine ({len(_PENDING)} compilations to C "
@@ -902,6 +902,10 @@ class CasadiModel:
             for function in integrator.get_function():
                 generator.add(integrator.get_function(function))
             source = generator.generate(work_folder() + os.sep)
+            with open(source, encoding="utf-8") as handle:
+                text = without_duplicates(handle.read())
+            with open(source, "w", encoding="utf-8") as handle:
+                handle.write(text)
             library = os.path.join(work_folder(), f"bondsim_{name}.so")
             self._jobs[key] = Compilation(source, library, compiler, _FLAGS)
         except (RuntimeError, OSError) as error:

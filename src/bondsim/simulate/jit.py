@@ -16,6 +16,7 @@ import atexit
 import contextlib
 import functools
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -23,7 +24,7 @@ import tempfile
 import time
 from collections.abc import Sequence
 
-__all__ = ["Compilation", "wait_for_compilations", "work_folder"]
+__all__ = ["Compilation", "wait_for_compilations", "without_duplicates", "work_folder"]
 
 # Compilations started by this process and not yet seen finished.
 _PENDING: list[Compilation] = []
@@ -223,6 +224,59 @@ def work_folder() -> str:
     folder = tempfile.mkdtemp(prefix="bondsim-jit-")
     atexit.register(_clean, folder, os.getpid())
     return folder
+
+
+# The head of a function of CasADi's generated C (`CodeGenerator`), its body up to a "}" alone
+# on a line.
+_FUNCTION = re.compile(r"static int (casadi_f\d+)\(const casadi_real\*\* arg, casadi_real\*\* res, "
+                       r"casadi_int\* iw, casadi_real\* w, int mem\) \{")
+
+
+def without_duplicates(source: str) -> str:
+    """CasADi's generated C with the body of each function that repeats an earlier one's
+    word for word replaced by a call of that one (an integrator's source holds its DAE
+    twice, as the oracle and as the right-hand side it calls: 30-40 % of the compiler's time).
+
+    The same statements run on the same arguments: the results are the same, bit for bit.
+
+    Parameters
+    ----------
+    source : str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> head = ("static int casadi_f{}(const casadi_real** arg, casadi_real** res, "
+    ...         "casadi_int* iw, casadi_real* w, int mem) {{")
+    >>> body = "  res[0][0] = 2*arg[0][0];\\n  return 0;"
+    >>> text = "\\n".join([head.format(0), body, "}", head.format(1), body, "}", ""])
+    >>> print(without_duplicates(text).split("\\n")[5])
+      return casadi_f0(arg, res, iw, w, mem);
+    """
+    lines = source.split("\n")
+    out: list[str] = []
+    first: dict[str, str] = {}  # a body -> the function that has it
+    i = 0
+    while i < len(lines):
+        head = _FUNCTION.fullmatch(lines[i])
+        end = lines.index("}", i) if head and "}" in lines[i:] else -1
+        if end < 0:
+            out.append(lines[i])
+            i += 1
+            continue
+        body = "\n".join(lines[i + 1:end])
+        out.append(lines[i])
+        if body in first:
+            out.append(f"  return {first[body]}(arg, res, iw, w, mem);")
+        else:
+            first[body] = head.group(1)
+            out.extend(lines[i + 1:end])
+        out.append("}")
+        i = end + 1
+    return "\n".join(out)
 
 
 def _reap() -> None:
