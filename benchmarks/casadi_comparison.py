@@ -308,8 +308,9 @@ def main() -> None:
     print("\nFirst calls, wall s, each round: bondsim's calls 1, 2, 3 on a new System with an "
           "empty disk cache (CPU s of this process in brackets), CasADi's first call with JIT "
           "(CPU s with its compiler's in brackets), the ratios of the wall times to it, the "
-          "call at which compiled code first ran (s from the first call's start), and the CPU "
-          "s of bondsim's calls up to then with its compiler's")
+          "call at which compiled code first ran (s from the first call's start; the wall "
+          "time of that call, which loads the library), and the CPU s of bondsim's calls up "
+          "to then with its compiler's")
     print("\n| model | round | call 1 | call 2 | call 3 | CasADi first with JIT | 1 / CasADi | "
           "(1 + 2) / CasADi | (1 + 2 + 3) / CasADi | slowest call / CasADi | compiled from | "
           "CPU up to then |")
@@ -319,7 +320,8 @@ def main() -> None:
             (w1, c1), (w2, c2), (w3, c3) = f["calls"][:3]
             cw, cc = f["casadi"]
             at = "never" if f["compiled_at"] is None else \
-                f"call {f['compiled_at']} ({f['ready']:.2f} s)"
+                f"call {f['compiled_at']} ({f['ready']:.2f} s), " \
+                f"{f['calls'][f['compiled_at'] - 1][0]:.3f}"
             print(f"| {r['model']} | {k + 1} | {w1:.3f} ({c1:.3f}) | {w2:.3f} ({c2:.3f}) | "
                   f"{w3:.3f} ({c3:.3f}) | {cw:.3f} ({cc:.3f}) | {w1 / cw:.2f} | "
                   f"{(w1 + w2) / cw:.2f} | {(w1 + w2 + w3) / cw:.2f} | "
