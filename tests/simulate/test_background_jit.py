@@ -19,7 +19,7 @@ import bondsim.config as config
 from bondsim.signals import sine
 from bondsim.simulate import casadi_route
 from bondsim.simulate.casadi_route import without_compilation
-from bondsim.simulate.jit import _PENDING, wait_for_compilations
+from bondsim.simulate.jit import _PENDING, wait_for_compilations, without_duplicates
 
 pytest.importorskip("casadi")
 
@@ -164,3 +164,27 @@ def test_nothing_is_left_behind_at_exit(tmp_path):
     assert not os.path.exists(folder)
     assert group_is_gone(int(pid))  # the compiler was stopped, and what it started
     assert sorted(os.listdir(tmp_path)) == ["slow-cc"]  # no source, no cache entry
+
+
+def test_the_source_holds_the_dae_once():
+    """An integrator's C holds its DAE as the oracle and as the right-hand side: the second
+    copy becomes a call of the first, and nothing else of the source changes."""
+    import casadi as ca
+
+    t, y = ca.SX.sym("t"), ca.SX.sym("y", 2)
+    dae = ca.Function("bondsim_dae", [t, y, ca.SX.sym("z", 0), ca.SX.sym("p", 0),
+                                      ca.SX.sym("u", 0)],
+                      [ca.vertcat(y[1], -ca.sin(y[0]) + ca.cos(t)), ca.SX(0, 1),
+                       ca.SX(0, 1), ca.SX(0, 1)], ca.dyn_in(), ca.dyn_out())
+    integrator = ca.integrator("bondsim", "cvodes", dae, 0.0, [1.0, 2.0])
+    generator = ca.CodeGenerator("bondsim_test")
+    for name in integrator.get_function():
+        generator.add(integrator.get_function(name))
+    source = generator.dump()
+    merged = without_duplicates(source)
+    assert len(merged) < len(source)
+    assert merged.count("return casadi_f0(arg, res, iw, w, mem);") == \
+        source.count("return casadi_f0(arg, res, iw, w, mem);") + 1
+    kept = [line for line in merged.splitlines() if line.startswith("CASADI_SYMBOL_EXPORT")]
+    assert kept == [line for line in source.splitlines()
+                    if line.startswith("CASADI_SYMBOL_EXPORT")]

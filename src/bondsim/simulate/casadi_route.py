@@ -868,6 +868,7 @@ class CasadiModel:
         solver = self._load(job.library, dae, t0, times, opts) if done else None
         if solver is None:
             error = job.error or "the compiled library could not be loaded"
+            job.remove()
             self._failed[key] = f"CasADi's virtual machine (the C compiler failed: {error})"
             self.reason = self._failed[key]
             return None
@@ -875,6 +876,7 @@ class CasadiModel:
                        f"({job.elapsed:.2f} s)")
         if path:
             _store(folder, path, job.library)
+        job.remove()  # loaded: CasADi keeps a copy of the library
         return solver
 
     def _folded_dae(self, h: np.ndarray) -> Any:
@@ -889,11 +891,11 @@ class CasadiModel:
                          times: np.ndarray, opts: dict) -> None:
         """Write the C source of the integrator's functions (what CasADi's JIT would compile)
         and start the compiler on it in a child process."""
-        from .jit import _PENDING, Compilation, without_duplicates, work_folder
+        from .jit import Compilation, running, without_duplicates, work_folder
 
-        if len(_PENDING) >= _MAX_PENDING:
-            self.reason = (f"CasADi's virtual machine ({len(_PENDING)} compilations to C "
-                           "already pending in this process)")
+        if running() >= _MAX_PENDING:
+            self.reason = (f"CasADi's virtual machine ({_MAX_PENDING} compilations to C "
+                           "already running in this process)")
             return
         ca = self.ca
         try:
@@ -907,7 +909,7 @@ class CasadiModel:
             with open(source, "w", encoding="utf-8") as handle:
                 handle.write(text)
             library = os.path.join(work_folder(), f"bondsim_{name}.so")
-            self._jobs[key] = Compilation(source, library, compiler, _FLAGS)
+            _bounded(self._jobs)[key] = Compilation(source, library, compiler, _FLAGS)
         except (RuntimeError, OSError) as error:
             text = str(error).strip().splitlines()
             self._failed[key] = (f"CasADi's virtual machine (the C compiler could not start: "

@@ -24,7 +24,8 @@ import tempfile
 import time
 from collections.abc import Sequence
 
-__all__ = ["Compilation", "wait_for_compilations", "without_duplicates", "work_folder"]
+__all__ = ["Compilation", "running", "wait_for_compilations", "without_duplicates",
+           "work_folder"]
 
 # Compilations started by this process and not yet seen finished.
 _PENDING: list[Compilation] = []
@@ -141,6 +142,25 @@ class Compilation:
             return None
         return self._finished(code)
 
+    def remove(self) -> None:
+        """Remove the source, the library and the compiler's messages (once loaded).
+
+        Examples
+        --------
+        >>> source = os.path.join(work_folder(), "doc_remove.c")
+        >>> with open(source, "w") as handle:
+        ...     _ = handle.write("int four(void) { return 4; }\\n")
+        >>> if shutil.which("cc"):
+        ...     job = Compilation(source, source[:-2] + ".so", "cc")
+        ...     _ = job.wait()
+        ...     job.remove()
+        >>> os.path.exists(source)
+        False
+        """
+        for path in (self.source, self.library, self._log):
+            with contextlib.suppress(OSError):
+                os.remove(path)
+
     def stop(self) -> None:
         """Stop the compiler if it still runs (the library is then never made).
 
@@ -205,6 +225,24 @@ def wait_for_compilations(timeout: float | None = None) -> bool:
         left = None if end is None else max(end - time.perf_counter(), 0.0)
         job.wait(left)
     return not _PENDING
+
+
+def running() -> int:
+    """How many C compilations of this process are running now.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> wait_for_compilations()
+    True
+    >>> running()
+    0
+    """
+    _reap()
+    return len(_PENDING)
 
 
 @functools.lru_cache(maxsize=1)
