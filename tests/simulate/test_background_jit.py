@@ -188,3 +188,22 @@ def test_the_source_holds_the_dae_once():
     kept = [line for line in merged.splitlines() if line.startswith("CASADI_SYMBOL_EXPORT")]
     assert kept == [line for line in source.splitlines()
                     if line.startswith("CASADI_SYMBOL_EXPORT")]
+
+
+def test_a_forked_child_leaves_its_parents_compiler_alone(tmp_path, monkeypatch):
+    if casadi_route._compiler() is None or not hasattr(os, "fork"):
+        pytest.skip("no C compiler or no fork")
+    script, gate = gated_compiler(tmp_path)
+    monkeypatch.setattr(casadi_route, "_compiler", lambda: script)
+    system = duffing()
+    system.simulate(5, **RUN)
+    system.simulate(5, **RUN)  # the compiler starts, held back by the gate
+    pid = os.fork()
+    if pid == 0:  # the child: the compilation is not its own
+        os._exit(0 if wait_for_compilations(timeout=0.0) and not _PENDING else 1)
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0
+    assert len(_PENDING) == 1 and _PENDING[0].poll() is None  # still running, the parent's
+    gate.touch()
+    assert wait_for_compilations(timeout=60.0)
+    assert "compiled to C with" in system.simulate(5, **RUN).stats["reason"]

@@ -869,7 +869,8 @@ class CasadiModel:
         if solver is None:
             error = job.error or "the compiled library could not be loaded"
             job.remove()
-            self._failed[key] = f"CasADi's virtual machine (the C compiler failed: {error})"
+            _bounded(self._failed)[key] = f"CasADi's virtual machine (the C compiler " \
+                                          f"failed: {error})"
             self.reason = self._failed[key]
             return None
         self.reason = (f"an integrator compiled to C with {compiler} in the background "
@@ -912,8 +913,8 @@ class CasadiModel:
             _bounded(self._jobs)[key] = Compilation(source, library, compiler, _FLAGS)
         except (RuntimeError, OSError) as error:
             text = str(error).strip().splitlines()
-            self._failed[key] = (f"CasADi's virtual machine (the C compiler could not start: "
-                                 f"{text[-1] if text else 'no message'})")
+            _bounded(self._failed)[key] = (f"CasADi's virtual machine (the C compiler could "
+                                           f"not start: {text[-1] if text else 'no message'})")
             self.reason = self._failed[key]
             return
         self.reason = ("CasADi's virtual machine (the integrator is being compiled to C in "
@@ -1009,8 +1010,12 @@ def _store(folder: str, path: str, library: str) -> None:
         os.makedirs(folder, mode=0o700, exist_ok=True)
         handle, temporary = tempfile.mkstemp(dir=folder, suffix=".tmp")
         os.close(handle)
-        shutil.copyfile(library, temporary)
-        os.replace(temporary, path)
+        try:
+            shutil.copyfile(library, temporary)
+            os.replace(temporary, path)
+        except OSError:
+            os.remove(temporary)
+            raise
         entries = [os.path.join(folder, f) for f in os.listdir(folder)
                    if f.startswith("casadi-") and f.endswith((".so", ".bin"))]
         entries.sort(key=os.path.getmtime)

@@ -78,6 +78,7 @@ class Compilation:
         self.elapsed: float | None = None
         self.error: str | None = None
         self._log = library + ".log"
+        self._owner = os.getpid()
         self._started = time.perf_counter()
         with open(self._log, "wb") as log:
             self._process = subprocess.Popen(
@@ -108,6 +109,11 @@ class Compilation:
         ...     print(True, True, True)
         True True True
         """
+        if os.getpid() != self._owner:  # a forked child: the compiler is its parent's
+            self.error = self.error or "the compiler was started by another process"
+            if self in _PENDING:
+                _PENDING.remove(self)
+            return False
         code = self._process.poll()
         if code is None:
             return None
@@ -136,6 +142,8 @@ class Compilation:
         ...     print(True)
         True
         """
+        if os.getpid() != self._owner:
+            return self.poll()
         try:
             code = self._process.wait(timeout)
         except subprocess.TimeoutExpired:
@@ -177,6 +185,9 @@ class Compilation:
         ...     print(True)
         True
         """
+        if os.getpid() != self._owner:
+            self.poll()
+            return
         if self._process.poll() is None:
             # the compiler and the programs it started (cc1, as): their own process group
             with contextlib.suppress(OSError):
