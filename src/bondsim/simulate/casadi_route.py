@@ -5,11 +5,12 @@ expressions (SX), with every input signal written as an expression of time (`ste
 `table`, ... and their sums and products) and the parameters kept as a run-time vector, so
 that one translation serves a whole sweep. CasADi differentiates the translation itself (a
 sparse Jacobian) and hands it to SUNDIALS' CVODES (explicit state equations) or IDAS (models
-that keep algebraic variables). From `bondsim.config.JIT_FROM` unknowns on, the right-hand
-side is compiled to machine code with the system's C compiler (CasADi's JIT); the compiled
-function is kept in an in-process cache weakly keyed by the System and, when
-`bondsim.config.JIT_CACHE` names a folder, on disk under a hash of the model's translated
-content, so that a later process (or a sweep's worker) loads it instead of compiling again.
+that keep algebraic variables). From `bondsim.config.JIT_FROM` unknowns on, a run met again
+has its integrator compiled to machine code with the system's C compiler, in the background
+(`bondsim.simulate.jit`: the runs take CasADi's virtual machine until the library is ready);
+the compiled integrator is kept in an in-process cache weakly keyed by the System and, when
+`bondsim.config.JIT_CACHE` names a folder, the library on disk under a hash of the model's
+translated content, so that a later process loads it instead of compiling again.
 
 What the route does not cover, it declines with a reason (`Unsupported`), and `simulate` then
 takes the Python route and records the reason in ``res.stats["reason"]``: events (user
