@@ -207,3 +207,20 @@ def test_a_forked_child_leaves_its_parents_compiler_alone(tmp_path, monkeypatch)
     gate.touch()
     assert wait_for_compilations(timeout=60.0)
     assert "compiled to C with" in system.simulate(5, **RUN).stats["reason"]
+
+
+def test_the_disk_cache_is_written_whole_and_pruned_oldest_first(tmp_path, monkeypatch):
+    folder = tmp_path / "pruned"
+    folder.mkdir()
+    for age, name in enumerate(["casadi-old.so", "casadi-older.bin"]):
+        entry = folder / name
+        entry.write_bytes(b"x" * 600_000)
+        os.utime(entry, (1e9 - age, 1e9 - age))
+    library = tmp_path / "new.so"
+    library.write_bytes(b"y" * 600_000)
+    monkeypatch.setattr(config, "JIT_CACHE_MB", 1.2)  # room for two entries of 0.6 MB
+    casadi_route._store(str(folder), str(folder / "casadi-new.so"), str(library))
+    assert sorted(os.listdir(folder)) == ["casadi-new.so", "casadi-old.so"]
+    assert (folder / "casadi-new.so").read_bytes() == library.read_bytes()
+    casadi_route._store(str(folder), str(folder / "casadi-gone.so"), str(tmp_path / "none"))
+    assert sorted(os.listdir(folder)) == ["casadi-new.so", "casadi-old.so"]  # no .tmp left
