@@ -224,3 +224,18 @@ def test_the_disk_cache_is_written_whole_and_pruned_oldest_first(tmp_path, monke
     assert (folder / "casadi-new.so").read_bytes() == library.read_bytes()
     casadi_route._store(str(folder), str(folder / "casadi-gone.so"), str(tmp_path / "none"))
     assert sorted(os.listdir(folder)) == ["casadi-new.so", "casadi-old.so"]  # no .tmp left
+
+
+def test_a_model_with_algebraic_variables_is_compiled_for_idas():
+    z = sp.Symbol("z")
+    system = bs.System([x], [-z + F], algebraic=[z], residuals=[z**3 + z - k * x],
+                       inputs=[F], params={k: 2.0})
+    run = {"x0": {"x": 1.0}, "z0": {"z": 0.8}, "inputs": {"F": sine(0.5)}}
+    first = system.simulate(5, **run)
+    system.simulate(5, **run)
+    assert wait_for_compilations(timeout=60.0)
+    compiled = system.simulate(5, **run)
+    assert compiled.stats["route"] == "casadi" and compiled.stats["method"] == "IDA"
+    assert "compiled to C with" in compiled.stats["reason"], compiled.stats["reason"]
+    np.testing.assert_array_equal(first.x, compiled.x)
+    np.testing.assert_array_equal(first["z"], compiled["z"])
