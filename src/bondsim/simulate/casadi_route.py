@@ -855,10 +855,9 @@ class CasadiModel:
                 else "compiled to C in the background when run again with the same "
                 "parameters and times") + ")")
             return None
-        dae = self._folded_dae(h)
         opts = self._options(options, stiff, times.size)
         if job is None:
-            self._start_compiling(key, name, compiler, dae, t0, times, opts)
+            self._start_compiling(key, name, compiler, self._folded_dae(h), t0, times, opts)
             return None
         done = job.poll()
         if done is None:
@@ -866,7 +865,8 @@ class CasadiModel:
                            "in the background)")
             return None
         del self._jobs[key]
-        solver = self._load(job.library, dae, t0, times, opts) if done else None
+        solver = self._load(job.library, self._folded_dae(h), t0, times, opts) if done \
+            else None
         if solver is None:
             error = job.error or "the compiled library could not be loaded"
             job.remove()
