@@ -1,7 +1,7 @@
 """C compiled to a shared library by the system's compiler in a background process.
 
 The compiler is the cost of CasADi's JIT: on the 256-state RLC ladder gcc takes 0.3 to 2.7 s
-(by the machine's load) where CasADi writes the C source in 0.02-0.04 s. So the CasADi route
+(by the machine's load) where CasADi writes the C source in 0.02-0.06 s. So the CasADi route
 writes the source in the calling thread and leaves the compiler to a child process
 (`subprocess.Popen`: no lock of the interpreter held, nothing of CasADi shared between
 threads). A run asks `Compilation.poll` whether the library is ready and never waits for it.
@@ -48,7 +48,8 @@ class Compilation:
     Attributes
     ----------
     elapsed : float or None
-        Seconds from the start to the end of the compiler (None while it runs).
+        Seconds from the start until the compiler was seen finished (by `poll`, `wait`
+        or `stop`; None until then).
     error : str or None
         The compiler's last line of messages when it failed.
 
