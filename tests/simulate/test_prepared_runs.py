@@ -270,3 +270,13 @@ def test_integrate_binds_again_for_other_arguments():
     for start in (2.0, -0.5):  # the bound buffers read each call's start
         y, _ = model.integrate(0.0, grid, np.array([start]), [4.0], options, False, bound=bound)
         np.testing.assert_allclose(y[:, 0], start * np.exp(-4.0 * grid), atol=1e-6)
+
+
+@pytest.mark.parametrize("t", [np.float64(2.0), np.array(2.0), np.linspace(0.0, 2.0, 5)[::2],
+                               np.arange(3), np.linspace(0.0, 2.0, 3, dtype=np.float32)])
+def test_a_rerun_gives_the_times_the_first_run_gave(t):
+    system = lag()
+    first, again = system.simulate(t, x0={"x": 1.0}), system.simulate(t, x0={"x": 1.0})
+    assert again.t.tobytes() == first.t.tobytes() and again.t.dtype == np.float64
+    assert again.x.tobytes() == first.x.tobytes()
+    np.testing.assert_allclose(again["x"], np.exp(-again.t), atol=1e-6)

@@ -620,7 +620,8 @@ class _Prepared:
                 return None
         if not _finite(y):
             return None
-        times = t if type(t) is np.ndarray and t.dtype is _FLOAT else self.times.copy()
+        times = t if type(t) is np.ndarray and t.dtype is _FLOAT and t.ndim == 1 \
+            else self.times.copy()  # as `time_grid` gives it: the array itself, or new
         if self.width:
             outputs = model.outputs_at(self.times, y, p)
             if not _finite(outputs):
