@@ -73,12 +73,14 @@ def test_a_passing_event_is_counted_in_its_direction_only():
     np.testing.assert_allclose(res["x"], np.sin(res.t), atol=1e-8)
 
 
-def test_a_callable_event_takes_the_python_route_and_says_why():
+def test_a_callable_event_stays_on_the_casadi_route():
+    """A condition given as a Python callable of (t, x) is evaluated on the samples in
+    numpy and located by Brent's method: the ground at sqrt(2/g)."""
     stop = bs.Event(lambda t, y: y[1], direction=-1, terminal=True, name="ground")
     res = ball().simulate(2, x0={"q_h": 1.0}, params=PARAMS, events=[stop])
-    assert res.stats["route"] == "python"
-    assert "condition of event 'ground' is a Python callable" in res.stats["reason"]
-    assert res.t[-1] == pytest.approx(math.sqrt(2 / 9.81), abs=1e-6)
+    assert res.stats["route"] == "casadi"
+    assert res.status == 1 and res.message.startswith("stopped by event 'ground'")
+    assert res.t[-1] == pytest.approx(math.sqrt(2 / 9.81), abs=1e-7)
 
 
 def test_piecewise_equations_take_the_casadi_route_and_match_the_python_route():

@@ -707,14 +707,14 @@ class CasadiModel:
 
     def state_at(self, t0: float, y0: np.ndarray, t1: float, p: Sequence[float],
                  options: SolverOptions, stiff: bool) -> np.ndarray:
-        """The states at `t1` from `y0` at `t0` (an explicit model), by one integrator for
-        every such span: the equations in the scaled time ``s = (t - t0)/(t1 - t0)``, the
-        span's start and length its last two parameters. Event location calls it often.
+        """The states (then the algebraic variables) at `t1` from `y0` at `t0`, by the one
+        integrator of `span_solver` for every such span. Event location calls it often.
 
         Parameters
         ----------
         t0 : float
         y0 : ndarray
+            States, then (a model with algebraic variables) a guess of those.
         t1 : float
         p : sequence of float
         options : SolverOptions
@@ -739,6 +739,62 @@ class CasadiModel:
         """
         if t1 == t0:
             return np.array(y0, dtype=float)
+        n = self.n_states
+        solver = self.span_solver(options, stiff)
+        y0 = np.asarray(y0, dtype=float)
+        q = self.span_parameters(p, t0, t1)
+        if not self.n_algebraic:
+            return np.asarray(solver(x0=y0[:n], p=q)["xf"], dtype=float).reshape(-1)
+        found = solver(x0=y0[:n], z0=y0[n:], p=q)
+        return np.concatenate([np.asarray(found["xf"], dtype=float).reshape(-1),
+                               np.asarray(found["zf"], dtype=float).reshape(-1)])
+
+    def span_parameters(self, p: Sequence[float], t0: float, t1: float) -> np.ndarray:
+        """The parameter vector of `span_solver` for the span from `t0` to `t1`.
+
+        Parameters
+        ----------
+        p : sequence of float
+        t0, t1 : float
+
+        Returns
+        -------
+        ndarray
+            The hoisted values, then the span's start and length.
+
+        Examples
+        --------
+        >>> x, k = sympy.symbols("x k")
+        >>> CasadiModel(System([x], [-2 * k * x]), []).span_parameters([3.0], 1.0, 1.5).tolist()
+        [-6.0, 1.0, 0.5]
+        """
+        return np.concatenate([self.hoisted(p), [float(t0), float(t1) - float(t0)]])
+
+    def span_solver(self, options: SolverOptions, stiff: bool) -> Any:
+        """One CasADi integrator for any span: the equations in the scaled time
+        ``s = (t - t0)/(t1 - t0)`` from 0 to 1, the span's start and length the last two
+        entries of its parameters (`span_parameters`); CVODES, or IDAS for a model with
+        algebraic variables (inputs ``x0``, ``z0``, ``p``; outputs ``xf``, ``zf``). Built
+        once per model and options.
+
+        Parameters
+        ----------
+        options : SolverOptions
+        stiff : bool
+
+        Returns
+        -------
+        casadi.Function
+
+        Examples
+        --------
+        >>> x = sympy.Symbol("x")
+        >>> model = CasadiModel(System([x], [-x]), [])
+        >>> solver = model.span_solver(SolverOptions(), False)
+        >>> found = solver(x0=1.0, p=model.span_parameters([], 0.0, 1.0))["xf"]
+        >>> round(float(found), 6)
+        0.367879
+        """
         ca = self.ca
         key = (options.rtol, options.atol, options.max_step, options.first_step,
                options.max_steps, stiff)
@@ -746,18 +802,19 @@ class CasadiModel:
         if solver is None:
             s = ca.SX.sym("s")
             x = ca.SX.sym("x", self.n_states)
+            z = ca.SX.sym("z", self.n_algebraic)
             q = ca.SX.sym("q", self.n_hoisted + 2)
             start, length = q[self.n_hoisted], q[self.n_hoisted + 1]
-            ode = self.dae.call([start + s * length, x, ca.SX(0, 1), q[:self.n_hoisted],
-                                 ca.SX(0, 1)])[0]
+            ode, alg = self.dae.call([start + s * length, x, z, q[:self.n_hoisted],
+                                      ca.SX(0, 1)])[:2]
             opts = self._options(replace(options, max_step=math.inf, first_step=None), stiff,
                                  1)
             dae = {"t": s, "x": x, "p": q, "ode": length * ode}
+            if self.n_algebraic:
+                dae |= {"z": z, "alg": alg}
             solver = _bounded(self._located)[key] = ca.integrator(
-                "bondsim_locate", "cvodes", dae, 0.0, [1.0], opts)
-        q = np.concatenate([self.hoisted(p), [float(t0), float(t1) - float(t0)]])
-        value = solver(x0=np.asarray(y0, dtype=float)[:self.n_states], p=q)["xf"]
-        return np.asarray(value, dtype=float).reshape(-1)
+                "bondsim_locate", self._plugin, dae, 0.0, [1.0], opts)
+        return solver
 
     def _integrator(self, t0: float, times: np.ndarray, options: SolverOptions, stiff: bool,
                     h: np.ndarray) -> tuple[Any, bool]:
