@@ -35,6 +35,8 @@ the Python route, which says what happened.
 
 from __future__ import annotations
 
+import hashlib
+import math
 import threading
 import time
 import weakref
@@ -245,6 +247,42 @@ class EventFunctions:
         new[targets] = np.asarray(fn(t, y[:self.n], y[self.n:], np.asarray(p, dtype=float)),
                                   dtype=float).reshape(-1)
         return new
+
+    def grid(self, times: np.ndarray, edges: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+        """The detection points of a run (its output times, at least
+        `bondsim.config.EVENT_SAMPLES` intervals and the inputs' jumps `edges`) and which of
+        them are output times; kept for a run met again.
+
+        Parameters
+        ----------
+        times : ndarray
+        edges : sequence of float
+
+        Returns
+        -------
+        grid : ndarray
+        output : ndarray of bool
+
+        Examples
+        --------
+        >>> x = sympy.Symbol("x")
+        >>> system = System([x], [-x])
+        >>> functions = EventFunctions(CasadiModel(system, []), system, [Event("x - 0.5")])
+        >>> grid, output = functions.grid(np.array([0.0, 1.0]), [0.3001, 1.0])
+        >>> grid.size, int(output.sum())  # 500 intervals and the jump at 0.3001
+        (502, 2)
+        """
+        key = (times.size, hashlib.sha1(times.tobytes()).digest(), tuple(edges),
+               config.EVENT_SAMPLES)
+        grids = self._local.__dict__.setdefault("grids", {})
+        found = grids.get(key)
+        if found is None:
+            detect = np.linspace(float(times[0]), float(times[-1]), config.EVENT_SAMPLES + 1)
+            grid = np.union1d(np.union1d(times, detect), np.asarray(edges, dtype=float))
+            if len(grids) >= 16:
+                grids.pop(next(iter(grids)))
+            found = grids[key] = (grid, np.isin(grid, times))
+        return found
 
     def probe(self, options: SolverOptions, stiff: bool) -> _Probe:
         """The state at a time from a start, and the event functions and rates there, in one
@@ -468,9 +506,7 @@ class _Run:
         self.p = list(values.params)
         t0, t1 = float(times[0]), float(times[-1])
         self.edges = [b for b in values.breakpoints if t0 < b < t1] + [t1]
-        detect = np.linspace(t0, t1, config.EVENT_SAMPLES + 1)
-        self.grid = np.union1d(np.union1d(times, detect), self.edges)
-        self.output = np.isin(self.grid, times)
+        self.grid, self.output = functions.grid(times, self.edges)
         self.counts = {"nfev": 0, "njev": 0, "nlu": 0, "steps": 0, "rejected": 0}
         self.span = t1 - t0
         self.probe = functions.probe(options, choice.stiff)
@@ -483,10 +519,10 @@ class _Run:
         n, specs = self.model.n_states, functions.specs
         t_now = float(self.times[0])
         y_now = np.concatenate([self.values.x0, self.values.z0]).astype(float)
-        out_t, out_y = [t_now], [y_now.copy()]
+        y_now = self._consistent(t_now, y_now)
+        out_t, out_y = [np.array([t_now])], [y_now[None, :].copy()]
         log: list[EventRecord] = []
         status, message = 0, "reached the end"
-        y_now = self._consistent(t_now, y_now)
         g_now, r_now = (a[0] for a in functions.values_and_rates(
             np.array([t_now]), y_now[None, :], self.p))
         on_grid = True
@@ -531,13 +567,13 @@ class _Run:
                                         "for a sliding mode")
                     at = int(np.searchsorted(self.grid, t_star))
                     if at < self.grid.size and self.grid[at] == t_star and self.output[at]:
-                        out_t.append(t_star)
-                        out_y.append(y_star.copy())
+                        out_t.append(np.array([t_star]))
+                        out_y.append(y_star[None, :].copy())
                 else:
                     spec = specs[i]
                     log.append(EventRecord(spec, t_star, y_star[:n].copy()))
-                    out_t.append(t_star)
-                    out_y.append(y_star.copy())
+                    out_t.append(np.array([t_star]))
+                    out_y.append(y_star[None, :].copy())
                     if spec.terminal:
                         status = 1
                         message = f"stopped by event {spec.label!r} at t = {t_star:g}"
@@ -570,7 +606,7 @@ class _Run:
         if on_grid:
             samples, spent = model.integrate(t_now, grid, y_now, self.p, options, stiff)
         else:
-            first = model.state_at(t_now, y_now, float(grid[0]), self.p, options, stiff)
+            first = self.probe(t_now, y_now, float(grid[0]), self.p)[0]
             if grid.size == 1:
                 return first[None, :]
             rest, spent = model.integrate(float(grid[0]), grid[1:], first, self.p, options,
@@ -685,6 +721,7 @@ class _Run:
         root = None
         if np.isfinite(rate_a) and np.isfinite(rate_b):
             s = _cubic_root(span, i, lo, hi, a, b)
+            bend = _cubic_bend(span, i, s)
             for _ in range(8):
                 y, values, rates = at(s)
                 g, rate = float(values[i]), float(rates[i])
@@ -696,12 +733,23 @@ class _Run:
                 else:
                     high = s
                 step = -g / rate if rate != 0 and np.isfinite(rate) else np.nan
-                if abs(step) <= _EPS * max(abs(s), 1.0):
+                tiny = _EPS * max(abs(s), 1.0)
+                if abs(step) <= tiny:
                     if g * a < 0:  # already just past the crossing
                         return done(s)
                     root = s + step
                     break
                 new = s + step
+                if low < new < high and abs(bend / rate) * step * step <= 0.25 * tiny:
+                    # Newton's next error (the cubic's curvature times the step squared)
+                    # is below the last place: the root is `new`; a point just past it
+                    # is checked (and gives the states there)
+                    past = min(new + _EPS * max(abs(new), abs(hi)), hi)
+                    if along(past) * a < 0:
+                        return done(past)
+                    bend = np.inf  # the check failed: plain Newton steps from here on
+                    s = past
+                    continue
                 s = new if low < new < high else 0.5 * (low + high)
         if root is None:
             root = brentq(along, low, high, xtol=_EPS, rtol=_EPS)
@@ -710,14 +758,14 @@ class _Run:
     def _keep(self, first: int, last: int, samples, out_t, out_y) -> None:
         """The samples at output times (the detection points are left out)."""
         keep = self.output[first:last]
-        out_t.extend(self.grid[first:last][keep].tolist())
-        out_y.extend(np.array(samples[keep], dtype=float))
+        out_t.append(self.grid[first:last][keep])
+        out_y.append(np.asarray(samples, dtype=float)[keep])
 
     def _result(self, out_t, out_y, log, status, message, wall) -> SimResult:
         model, system = self.model, self.system
         n = model.n_states
-        t = np.array(out_t, dtype=float)
-        y = np.array(out_y, dtype=float).reshape(t.size, -1)
+        t = np.concatenate(out_t)
+        y = np.vstack(out_y)
         if not np.all(np.isfinite(y)):
             raise _Fallback("the solution is not finite")
         inputs = np.empty((len(self.values.signals), t.size))
@@ -770,7 +818,7 @@ def _cubic_root(span: _Interval, i: int, lo: float, hi: float, g_lo: float,
     if not np.isfinite(v_low) or v_low * cubic(high)[0] > 0:
         return secant
     s = (secant - span.t_a) / width
-    for _ in range(40):
+    for _ in range(16):
         value, slope = cubic(s)
         if value == 0:
             break
@@ -781,7 +829,7 @@ def _cubic_root(span: _Interval, i: int, lo: float, hi: float, g_lo: float,
         new = s - value / slope if slope != 0 else np.nan
         if not low < new < high:
             new = 0.5 * (low + high)
-        if abs(new - s) <= 1e-15:
+        if abs(new - s) <= 1e-13:
             s = new
             break
         s = new
@@ -789,33 +837,64 @@ def _cubic_root(span: _Interval, i: int, lo: float, hi: float, g_lo: float,
     return guess if lo < guess < hi else secant
 
 
+def _cubic_bend(span: _Interval, i: int, t: float) -> float:
+    """Half the second time derivative at `t` of the cubic Hermite interpolant of function
+    `i` through the interval's ends (Newton's error after a step h is about
+    ``bend / rate * h**2``); infinite when the interval has no width."""
+    width = span.t_b - span.t_a
+    if width <= 0:
+        return np.inf
+    s = (t - span.t_a) / width
+    g0, g1 = float(span.g_a[i]), float(span.g_b[i])
+    m0, m1 = float(span.r_a[i]) * width, float(span.r_b[i]) * width
+    second = (12 * s - 6) * (g0 - g1) + (6 * s - 4) * m0 + (6 * s - 2) * m1
+    return 0.5 * second / (width * width)
+
+
 def _dips(g0: np.ndarray, g1: np.ndarray, m0: np.ndarray, m1: np.ndarray):
     """Where the cubic Hermite interpolant through values `g0`, `g1` and scaled slopes
     `m0`, `m1` on [0, 1] takes the sign opposite to both ends (which have the same sign),
-    and the position of its extremum there."""
+    and the position of its extremum there (`_dip` on each candidate)."""
     found = np.zeros(g0.shape, dtype=bool)
     where = np.full(g0.shape, 0.5)
-    # a dip across zero moves toward zero at the start or comes back from it at the end
     with np.errstate(all="ignore"):
+        # a dip across zero moves toward zero at the start or comes back from it at the
+        # end, and comes closer to zero than the linear interpolant by at most a quarter
+        # of the larger difference between an end's slope and the secant's
+        secant = g1 - g0
+        reach = 0.25 * np.maximum(np.abs(m0 - secant), np.abs(m1 - secant))
         same = (g0 * g1 > 0) & ((g0 * m0 < 0) | (g1 * m1 > 0))
-    if not same.any():
-        return found, where
-    with np.errstate(all="ignore"):
-        a = 6 * g0 + 3 * m0 - 6 * g1 + 3 * m1  # p'(s) = a s^2 + b s + c
-        b = -6 * g0 - 4 * m0 + 6 * g1 - 2 * m1
-        c = m0
-        same &= np.isfinite(a) & np.isfinite(b) & np.isfinite(c)
+        same &= np.minimum(np.abs(g0), np.abs(g1)) <= reach
+    for index in zip(*np.nonzero(same)):
+        hit, at = _dip(float(g0[index]), float(g1[index]), float(m0[index]),
+                       float(m1[index]))
+        found[index], where[index] = hit, at
+    return found, where
+
+
+def _dip(g0: float, g1: float, m0: float, m1: float) -> tuple[bool, float]:
+    """`_dips` for one function on one interval."""
+    if not (g0 * g1 > 0 and (g0 * m0 < 0 or g1 * m1 > 0)):
+        return False, 0.5
+    a = 6 * g0 + 3 * m0 - 6 * g1 + 3 * m1  # p'(s) = a s^2 + b s + c
+    b = -6 * g0 - 4 * m0 + 6 * g1 - 2 * m1
+    c = m0
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+        return False, 0.5
+    if abs(a) > 1e-12 * (abs(b) + abs(c)):
         discriminant = b * b - 4 * a * c
-        root = np.sqrt(np.maximum(discriminant, 0.0))
-        quadratic = np.abs(a) > 1e-12 * (np.abs(b) + np.abs(c))
-        linear = -c / b
-        candidates = [np.where(quadratic, (-b + root) / (2 * a), linear),
-                      np.where(quadratic, (-b - root) / (2 * a), linear)]
-        for s in candidates:
-            inside = same & (discriminant >= 0) & (s > 0) & (s < 1)
+        if discriminant < 0:
+            return False, 0.5
+        root = math.sqrt(discriminant)
+        candidates = ((-b + root) / (2 * a), (-b - root) / (2 * a))
+    elif b != 0:
+        candidates = (-c / b,)
+    else:
+        return False, 0.5
+    for s in candidates:
+        if 0 < s < 1:
             value = ((2 * s**3 - 3 * s**2 + 1) * g0 + (s**3 - 2 * s**2 + s) * m0
                      + (-2 * s**3 + 3 * s**2) * g1 + (s**3 - s**2) * m1)
-            hit = inside & (value * g0 < 0) & ~found
-            where = np.where(hit, s, where)
-            found |= hit
-    return found, where
+            if value * g0 < 0:
+                return True, s
+    return False, 0.5
