@@ -125,10 +125,11 @@ def test_a_stiff_256_state_model_takes_bdf_and_never_lsoda():
 
 def test_a_stiff_model_with_events_runs_on_a_stiff_python_method():
     system, x0, _ = stiff_modes(8)
-    stop = bs.Event(lambda t, x: x[0] + 1, name="never")  # a callable: the Python route
+    # erfc has no CasADi counterpart: the Python route
+    stop = bs.Event(sp.erfc(sp.Symbol("s1")) + 1, name="never")
     slow = system.simulate(np.linspace(0, 1, 11), x0=x0, events=[stop])
     assert slow.stats["route"] == "python" and slow.stats["method"] in ("CVODE", "BDF")
-    assert "condition of event 'never' is a Python callable" in slow.stats["reason"]
+    assert "erfc" in slow.stats["reason"] and "no CasADi counterpart" in slow.stats["reason"]
     np.testing.assert_allclose(slow["s1"], np.exp(-np.linspace(0, 1, 11)), rtol=1e-4)
 
 

@@ -476,11 +476,6 @@ def run_with_events(system: System, model: CasadiModel, times: np.ndarray, value
         return f"CasADi's {solver} failed ({lines[-1].strip() if lines else 'no message'})"
     except _Fallback as why:
         return str(why)
-    except Exception as error:  # noqa: BLE001 - a user's callable failing: the Python route
-        if not functions.callables and not any(
-                r is not None and r[0] == "callable" for r in functions.resets):
-            raise
-        return f"an event's Python callable raised {type(error).__name__}: {error}"
 
 
 class _Fallback(Exception):
@@ -540,7 +535,13 @@ class _Run:
                 if self.counts["steps"] > self.options.max_steps:
                     raise _Fallback(f"the run needs more than max_steps = "
                                     f"{self.options.max_steps} steps")
-                g, r = functions.values_and_rates(grid, samples, self.p)
+                if g_now is None:  # after a reset: its values in the same call
+                    g, r = functions.values_and_rates(np.concatenate([[t_now], grid]),
+                                                      np.vstack([y_now[None, :], samples]),
+                                                      self.p)
+                    g_now, r_now, g, r = g[0], r[0], g[1:], r[1:]
+                else:
+                    g, r = functions.values_and_rates(grid, samples, self.p)
                 found = self._scan(t_now, y_now, g_now, r_now, grid, samples, g, r, log)
                 occurrences += found[0]
                 if occurrences > config.MAX_EVENTS:
@@ -580,8 +581,7 @@ class _Run:
                     else:
                         y_star = self._consistent(
                             t_star, functions.reset(i, t_star, y_star, self.p))
-                        g_star, r_star = (a[0] for a in functions.values_and_rates(
-                            np.array([t_star]), y_star[None, :], self.p))
+                        g_star = r_star = None
                 t_now, y_now, g_now, r_now = t_star, y_star, g_star, r_star
                 first = int(np.searchsorted(self.grid, t_now, side="right"))
                 on_grid = bool(self.grid[first - 1] == t_now)
@@ -752,6 +752,10 @@ class _Run:
                     continue
                 s = new if low < new < high else 0.5 * (low + high)
         if root is None:
+            if high == hi and along(hi) * g_low > 0:
+                # the end's sample (from the stretch's run) and the solution from the
+                # interval's start disagree on the sign there: the crossing is at the end
+                return done(hi)
             root = brentq(along, low, high, xtol=_EPS, rtol=_EPS)
         return done(float(_past(along, a, min(max(root, lo), hi), hi)))
 
