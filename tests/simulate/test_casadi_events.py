@@ -155,3 +155,98 @@ def test_a_crossing_and_return_within_one_detection_interval_is_found(direction)
     first = math.asin(0.99999) if direction == 1 else math.pi - math.asin(0.99999)
     exact = [first + 2 * math.pi * k for k in range(3)]
     np.testing.assert_allclose([e.t for e in res.events], exact, atol=1e-6)
+
+
+def ball_times(count, height=1.0):
+    """Impacts of a ball dropped from `height` with restitution 0.8 (closed form)."""
+    first = math.sqrt(2 * height / 9.81)
+    return np.cumsum([first] + [2 * first * 0.8**k for k in range(1, count)])
+
+
+def test_callable_condition_and_reset_stay_on_the_casadi_route():
+    """The condition and the reset as Python callables of (t, x), x = [p_m, q_h]:
+    evaluated on the samples in numpy; the impacts at the closed-form times, as with the
+    expressions and as on the Python route."""
+    states = [s.name for s in ball().states]
+    h, p = states.index("q_h"), states.index("p_m")
+
+    def bounce(t, y):
+        new = np.array(y, dtype=float)
+        new[p] = -0.8 * y[p]
+        return new
+
+    impact = bs.Event(lambda t, y: y[h], direction=-1, reset=bounce, name="impact")
+    fast = ball().simulate(3, x0={"q_h": 1.0}, params=PARAMS, events=[impact],
+                           rtol=1e-9, atol=1e-12)
+    slow = ball().simulate(3, x0={"q_h": 1.0}, params=PARAMS, events=[impact],
+                           rtol=1e-9, atol=1e-12, method="LSODA")
+    assert fast.stats["route"] == "casadi" and len(fast.events) == len(slow.events) >= 5
+    np.testing.assert_allclose([e.t for e in fast.events[:5]], ball_times(5), atol=1e-7)
+    np.testing.assert_allclose(fast.x, slow.x, atol=1e-6)
+
+
+def test_a_callable_reset_of_the_wrong_size_is_an_error():
+    from bondsim.core.errors import ModelError
+
+    impact = bs.Event("q_h", direction=-1, reset=lambda t, y: [0.0], name="impact")
+    with pytest.raises(ModelError, match="reset of event 'impact' returned 1 values for 2"):
+        ball().simulate(1, x0={"q_h": 1.0}, params=PARAMS, events=[impact])
+
+
+def dae_ball():
+    """A ball whose height x is read through w, w^3 + w = 2x (w = 1 at x = 1)."""
+    w, g = sp.symbols("w g")
+    return bs.System([x, v], [v, -g + 0 * x], algebraic=[w], residuals=[w**3 + w - 2 * x],
+                     params={g: 9.81})
+
+
+def test_events_of_a_model_with_algebraic_variables_run_on_idas():
+    """Dropped from x = 2, bouncing at w = 1 (x = 1): the impacts of a ball dropped from
+    1 m; the residual holds at every output, and IDA on the Python route agrees."""
+    bounce = bs.Event("w - 1", direction=-1, reset={"v": "-0.8*v"}, name="bounce")
+    fast = dae_ball().simulate(3, x0={"x": 2.0}, events=[bounce], rtol=1e-9, atol=1e-12)
+    slow = dae_ball().simulate(3, x0={"x": 2.0}, events=[bounce], rtol=1e-9, atol=1e-12,
+                               method="IDA")
+    assert fast.stats["route"] == "casadi" and fast.stats["method"] == "IDA"
+    assert len(fast.events) == len(slow.events) >= 5
+    np.testing.assert_allclose([e.t for e in fast.events[:5]], ball_times(5), atol=1e-7)
+    np.testing.assert_allclose(fast["w"] ** 3 + fast["w"], 2 * fast["x"], atol=1e-7)
+    np.testing.assert_allclose(fast.x, slow.x, atol=1e-6)
+
+
+def test_the_rate_of_an_algebraic_condition_comes_from_the_residuals():
+    """d/dt (w^2) = 2 w w', w' = 2 x' / (3 w^2 + 1) from w^3 + w = 2x."""
+    from bondsim.simulate.casadi_events import EventFunctions
+    from bondsim.simulate.casadi_route import casadi_model
+
+    system = dae_ball()
+    model = casadi_model(system, [])
+    functions = EventFunctions(model, system, [bs.Event("w**2")])
+    p = [9.81]
+    y = np.array([[1.0, -3.0, 1.0]])  # x = 1, v = -3, w = 1
+    values, rates = functions.values_and_rates(np.array([0.0]), y, p)
+    assert values[0, 0] == pytest.approx(1.0)
+    assert rates[0, 0] == pytest.approx(2 * 1.0 * 2 * -3.0 / 4.0, rel=1e-12)
+
+
+def test_passing_events_leave_the_solution_as_it_is_without_them():
+    """Events that neither stop the run nor reset a state do not restart the
+    integration: the states are those of the run without events, to the bit; two
+    functions crossing within one detection interval are both found, in time order."""
+    t = sp.Symbol("t")
+    system = bs.System([x], [sp.cos(t)])
+    times = np.linspace(0, 20, 1001)  # holds the 500 detection intervals' ends
+    events = [bs.Event("x - 0.5", direction=1, name="a"),
+              bs.Event("x - 0.50001", direction=1, name="b"),
+              bs.Event("x + 0.5", name="c")]
+    res = system.simulate(times, events=events, rtol=1e-10, atol=1e-12)
+    plain = system.simulate(times, rtol=1e-10, atol=1e-12)
+    assert res.stats["route"] == plain.stats["route"] == "casadi"
+    np.testing.assert_array_equal(res.x, plain.x)
+    a, b = math.asin(0.5), math.asin(0.50001)
+    c = [math.pi + math.asin(0.5), 2 * math.pi - math.asin(0.5)]
+    exact = sorted([(a + 2 * math.pi * k, "a") for k in range(4)]
+                   + [(b + 2 * math.pi * k, "b") for k in range(4)]
+                   + [(c[j] + 2 * math.pi * k, "c") for k in range(3) for j in range(2)])
+    assert [e[0] for e in res.events] == [name for _, name in exact]
+    np.testing.assert_allclose([e.t for e in res.events], [s for s, _ in exact], atol=1e-8)
