@@ -7,7 +7,8 @@
 - the 20-mass Duffing chain of ``casadi_comparison.py`` (40 states, F = 2 sin t, t in
   [0, 50], 1,001 outputs, rtol 1e-6, atol 1e-9) with a passing event (the first mass
   crossing 0.5 upwards) and a terminal one (the last mass reaching 3), default route
-  against LSODA and CVODE, the event times compared;
+  (with and without the events) against LSODA and CVODE; the event times and the states
+  against a tight reference (CVODE at rtol 1e-11);
 - the gallery's ``air_tanks`` (a Piecewise valve law, t in [0, 120], 1,001 outputs, rtol
   1e-8, atol 1e-10): the default route (now CasADi) against BDF (the method its file names)
   and CVODE on the Python route, the largest difference of the states.
@@ -29,6 +30,7 @@ import bondsim as bs
 from bondsim.io import load
 
 HERE = pathlib.Path(__file__).resolve().parent
+TIMES: dict = {}  # CPU seconds of each run, for the ratios
 
 
 def best(fn, repeat: int) -> tuple[float, object]:
@@ -58,9 +60,24 @@ def ball_rows(repeat: int) -> list[str]:
         spent, res = best(run, repeat)
         times = np.array([e.t for e in res.events])
         error = float(np.max(np.abs(times[:6] - exact))) if times.size >= 6 else math.nan
+        height = float(np.max(np.abs(res["q_h"] - ball_height(res.t))))
         rows.append(f"| bouncing ball | {method or 'default'} | {res.stats['route']} | "
-                    f"{1e3 * spent:.1f} | {len(res.events)} | {error:.1e} |")
+                    f"{1e3 * spent:.1f} | {len(res.events)} | {error:.1e} (impact times), "
+                    f"{height:.1e} (height) |")
+        TIMES[("ball", method)] = spent
     return rows
+
+
+def ball_height(t: np.ndarray, g: float = 9.81, e: float = 0.8) -> np.ndarray:
+    """The height of the ball dropped from 1 m (closed form, parabola after parabola)."""
+    first = math.sqrt(2 / g)
+    impacts = np.cumsum([first] + [2 * first * e**k for k in range(1, 40)])
+    k = np.searchsorted(impacts, t, side="left")  # impacts before t
+    start = np.where(k == 0, 0.0, impacts[np.maximum(k - 1, 0)])
+    speed = np.where(k == 0, 0.0, e ** k * math.sqrt(2 * g))
+    base = np.where(k == 0, 1.0, 0.0)
+    s = t - start
+    return base + speed * s - 0.5 * g * s * s
 
 
 def chain_rows(repeat: int) -> list[str]:
@@ -71,19 +88,33 @@ def chain_rows(repeat: int) -> list[str]:
     chain = duffing_system(20)
     events = [bs.Event("x1 - 0.5", direction=1, name="x1 up"),
               bs.Event("x20 - 3", direction=1, terminal=True, name="x20 at 3")]
-    rows, reference = [], None
-    for method in (None, "LSODA", "CVODE"):
-        def run(method=method):
-            return chain.simulate(T_EVAL, inputs={"F": sine(2.0)}, events=events,
+
+    def tight():  # the reference: CVODE on the Python route at rtol 1e-11
+        return chain.simulate(T_EVAL, inputs={"F": sine(2.0)}, events=events, rtol=1e-11,
+                              atol=1e-13, method="CVODE")
+
+    reference = tight()
+    exact = np.array([e.t for e in reference.events])
+    rows = []
+    for method, with_events in ((None, False), (None, True), ("LSODA", True),
+                                ("CVODE", True)):
+        def run(method=method, with_events=with_events):
+            return chain.simulate(T_EVAL, inputs={"F": sine(2.0)},
+                                  events=events if with_events else None,
                                   rtol=1e-6, atol=1e-9, method=method)
         spent, res = best(run, repeat)
         times = np.array([e.t for e in res.events])
-        reference = times if reference is None else reference
-        diff = float(np.max(np.abs(times - reference))) if times.size == reference.size \
-            else math.nan
+        if with_events:
+            error = float(np.max(np.abs(times - exact))) if times.size == exact.size \
+                else math.nan
+            state = float(np.max(np.abs(res.x - reference.x)))
+            note = f"{error:.1e} (event times), {state:.1e} (states)"
+        else:
+            note = "(no events)"
         rows.append(f"| Duffing chain, 20 masses | {method or 'default'} | "
                     f"{res.stats['route']} | {1e3 * spent:.1f} | {len(res.events)} | "
-                    f"{diff:.1e} (event times against the default route's) |")
+                    f"{note} |")
+        TIMES[("chain", method, with_events)] = spent
     return rows
 
 
@@ -107,6 +138,11 @@ def main() -> None:
     print("|---|---|---|---:|---:|---:|")
     for row in ball_rows(args.repeat) + chain_rows(args.repeat) + tank_rows(args.repeat):
         print(row)
+    spent = TIMES
+    print(f"\nratios: bouncing ball default / LSODA "
+          f"{spent['ball', None] / spent['ball', 'LSODA']:.2f}; Duffing chain default with "
+          f"events / without {spent['chain', None, True] / spent['chain', None, False]:.2f}, "
+          f"default / CVODE {spent['chain', None, True] / spent['chain', 'CVODE', True]:.2f}")
 
 
 if __name__ == "__main__":

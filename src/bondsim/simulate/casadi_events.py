@@ -722,6 +722,11 @@ class _Run:
         if np.isfinite(rate_a) and np.isfinite(rate_b):
             s = _cubic_root(span, i, lo, hi, a, b)
             bend = _cubic_bend(span, i, s)
+            # how close a time counts as the crossing: far below what the solver's
+            # tolerance makes of the solution over the interval, and never below the last
+            # place (the event is then at most this late)
+            close = max(_EPS * max(abs(lo), abs(hi), 1.0),
+                        1e-3 * self.options.rtol * (span.t_b - span.t_a))
             for _ in range(8):
                 y, values, rates = at(s)
                 g, rate = float(values[i]), float(rates[i])
@@ -734,17 +739,17 @@ class _Run:
                     high = s
                 step = -g / rate if rate != 0 and np.isfinite(rate) else np.nan
                 tiny = _EPS * max(abs(s), 1.0)
-                if abs(step) <= tiny:
+                if abs(step) <= tiny or (abs(step) <= 0.25 * close and g * a < 0):
                     if g * a < 0:  # already just past the crossing
                         return done(s)
                     root = s + step
                     break
                 new = s + step
-                if low < new < high and abs(bend / rate) * step * step <= 0.25 * tiny:
+                if low < new < high and abs(bend / rate) * step * step <= 0.25 * close:
                     # Newton's next error (the cubic's curvature times the step squared)
-                    # is below the last place: the root is `new`; a point just past it
-                    # is checked (and gives the states there)
-                    past = min(new + _EPS * max(abs(new), abs(hi)), hi)
+                    # is below `close`: the root is `new`; a point just past it is checked
+                    # (and gives the states there)
+                    past = min(new + max(0.5 * close, _EPS * max(abs(new), abs(hi))), hi)
                     if along(past) * a < 0:
                         return done(past)
                     bend = np.inf  # the check failed: plain Newton steps from here on
