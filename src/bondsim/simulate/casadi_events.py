@@ -505,10 +505,9 @@ class _Run:
         self.counts = {"nfev": 0, "njev": 0, "nlu": 0, "steps": 0, "rejected": 0}
         self.span = t1 - t0
         self.probe = functions.probe(options, choice.stiff)
+        self.restarted = False  # whether a stretch has ended at an event
 
     def result(self) -> SimResult:
-        from .casadi_route import without_compilation
-
         start = time.perf_counter()
         functions = self.functions
         n, specs = self.model.n_states, functions.specs
@@ -524,67 +523,66 @@ class _Run:
         first = 1  # the grid index of the first point after t_now
         occurrences, rapid, last_switch = 0, 0, None
         t_end = float(self.times[-1])
-        with without_compilation():
-            while t_now < t_end and status == 0:
-                edge = next(e for e in self.edges if e > t_now)
-                last = int(np.searchsorted(self.grid, edge)) + 1
-                grid = self.grid[first:last]
-                with np.errstate(all="ignore"):
-                    samples = self._stretch(t_now, short_of_jump(grid, t_now, edge, t_end),
-                                            y_now, on_grid)
-                if self.counts["steps"] > self.options.max_steps:
-                    raise _Fallback(f"the run needs more than max_steps = "
-                                    f"{self.options.max_steps} steps")
-                if g_now is None:  # after a reset: its values in the same call
-                    g, r = functions.values_and_rates(np.concatenate([[t_now], grid]),
-                                                      np.vstack([y_now[None, :], samples]),
-                                                      self.p)
-                    g_now, r_now, g, r = g[0], r[0], g[1:], r[1:]
-                else:
-                    g, r = functions.values_and_rates(grid, samples, self.p)
-                found = self._scan(t_now, y_now, g_now, r_now, grid, samples, g, r, log)
-                occurrences += found[0]
-                if occurrences > config.MAX_EVENTS:
-                    raise _Fallback(f"more than {config.MAX_EVENTS} events and switches")
-                if found[1] is None:
-                    self._keep(first, last, samples, out_t, out_y)
-                    t_now, y_now, g_now, r_now = float(edge), samples[-1], g[-1], r[-1]
-                    first, on_grid = last, True
-                    continue
-                k, t_star, i, y_star, g_star, r_star = found[1]
-                self._keep(first, first + k, samples[:k], out_t, out_y)
-                occurrences += 1
-                if occurrences > config.MAX_EVENTS:
-                    raise _Fallback(f"more than {config.MAX_EVENTS} events and switches")
-                if i >= len(specs):  # a switch: restart on its new branch
-                    gap = np.inf if last_switch is None else t_star - last_switch
-                    rapid = rapid + 1 if gap <= config.CHATTER_GAP * max(
-                        self.span, abs(t_star)) else 0
-                    last_switch = t_star
-                    if rapid >= config.CHATTER_SWITCHES:
-                        switch = functions.switches[i - len(specs)]
-                        raise _Fallback(f"the switch {switch} is crossed again and again "
-                                        f"near t = {t_star:.6g}; the Python route checks "
-                                        "for a sliding mode")
-                    at = int(np.searchsorted(self.grid, t_star))
-                    if at < self.grid.size and self.grid[at] == t_star and self.output[at]:
-                        out_t.append(np.array([t_star]))
-                        out_y.append(y_star[None, :].copy())
-                else:
-                    spec = specs[i]
-                    log.append(EventRecord(spec, t_star, y_star[:n].copy()))
+        while t_now < t_end and status == 0:
+            edge = next(e for e in self.edges if e > t_now)
+            last = int(np.searchsorted(self.grid, edge)) + 1
+            grid = self.grid[first:last]
+            with np.errstate(all="ignore"):
+                samples = self._stretch(t_now, short_of_jump(grid, t_now, edge, t_end),
+                                        y_now, on_grid)
+            if self.counts["steps"] > self.options.max_steps:
+                raise _Fallback(f"the run needs more than max_steps = "
+                                f"{self.options.max_steps} steps")
+            if g_now is None:  # after a reset: its values in the same call
+                g, r = functions.values_and_rates(np.concatenate([[t_now], grid]),
+                                                  np.vstack([y_now[None, :], samples]),
+                                                  self.p)
+                g_now, r_now, g, r = g[0], r[0], g[1:], r[1:]
+            else:
+                g, r = functions.values_and_rates(grid, samples, self.p)
+            found = self._scan(t_now, y_now, g_now, r_now, grid, samples, g, r, log)
+            occurrences += found[0]
+            if occurrences > config.MAX_EVENTS:
+                raise _Fallback(f"more than {config.MAX_EVENTS} events and switches")
+            if found[1] is None:
+                self._keep(first, last, samples, out_t, out_y)
+                t_now, y_now, g_now, r_now = float(edge), samples[-1], g[-1], r[-1]
+                first, on_grid = last, True
+                continue
+            k, t_star, i, y_star, g_star, r_star = found[1]
+            self._keep(first, first + k, samples[:k], out_t, out_y)
+            occurrences += 1
+            if occurrences > config.MAX_EVENTS:
+                raise _Fallback(f"more than {config.MAX_EVENTS} events and switches")
+            if i >= len(specs):  # a switch: restart on its new branch
+                gap = np.inf if last_switch is None else t_star - last_switch
+                rapid = rapid + 1 if gap <= config.CHATTER_GAP * max(
+                    self.span, abs(t_star)) else 0
+                last_switch = t_star
+                if rapid >= config.CHATTER_SWITCHES:
+                    switch = functions.switches[i - len(specs)]
+                    raise _Fallback(f"the switch {switch} is crossed again and again "
+                                    f"near t = {t_star:.6g}; the Python route checks "
+                                    "for a sliding mode")
+                at = int(np.searchsorted(self.grid, t_star))
+                if at < self.grid.size and self.grid[at] == t_star and self.output[at]:
                     out_t.append(np.array([t_star]))
                     out_y.append(y_star[None, :].copy())
-                    if spec.terminal:
-                        status = 1
-                        message = f"stopped by event {spec.label!r} at t = {t_star:g}"
-                    else:
-                        y_star = self._consistent(
-                            t_star, functions.reset(i, t_star, y_star, self.p))
-                        g_star = r_star = None
-                t_now, y_now, g_now, r_now = t_star, y_star, g_star, r_star
-                first = int(np.searchsorted(self.grid, t_now, side="right"))
-                on_grid = bool(self.grid[first - 1] == t_now)
+            else:
+                spec = specs[i]
+                log.append(EventRecord(spec, t_star, y_star[:n].copy()))
+                out_t.append(np.array([t_star]))
+                out_y.append(y_star[None, :].copy())
+                if spec.terminal:
+                    status = 1
+                    message = f"stopped by event {spec.label!r} at t = {t_star:g}"
+                else:
+                    y_star = self._consistent(
+                        t_star, functions.reset(i, t_star, y_star, self.p))
+                    g_star = r_star = None
+            t_now, y_now, g_now, r_now = t_star, y_star, g_star, r_star
+            first = int(np.searchsorted(self.grid, t_now, side="right"))
+            on_grid = bool(self.grid[first - 1] == t_now)
         return self._result(out_t, out_y, log, status, message, time.perf_counter() - start)
 
     def _consistent(self, t: float, y: np.ndarray) -> np.ndarray:
@@ -601,7 +599,18 @@ class _Run:
         """The states at `grid` from ``(t_now, y_now)``. After an event (a start between
         grid points) the step to the first point is taken by the integrator in scaled time,
         and the rest from that point, by an integrator that a repeated run finds again in
-        the model's cache (building one costs milliseconds)."""
+        the model's cache (building one costs milliseconds). Until a stretch ends at an
+        event, the run is the run without events, compiled to C when met again (as
+        `bondsim.simulate.casadi_route` does); after, on CasADi's virtual machine (compiling
+        each restart's new grid would cost more than it saves)."""
+        from .casadi_route import without_compilation
+
+        if not self.restarted:  # the run so far is the run without events: as it is
+            return self._integrate(t_now, grid, y_now, on_grid)
+        with without_compilation():  # not after an event: each restart's grid is new
+            return self._integrate(t_now, grid, y_now, on_grid)
+
+    def _integrate(self, t_now, grid, y_now, on_grid) -> np.ndarray:
         model, options, stiff = self.model, self.options, self.choice.stiff
         if on_grid:
             samples, spent = model.integrate(t_now, grid, y_now, self.p, options, stiff)
