@@ -9,6 +9,8 @@
   crossing 0.5 upwards) and a terminal one (the last mass reaching 3), default route
   (with and without the events) against LSODA and CVODE; the event times and the states
   against a tight reference (CVODE at rtol 1e-11);
+- the same chain with an event that resets a state (the first mass slowed by 10 % at each
+  upward crossing of 0.5, 5 times), against the same reference;
 - the gallery's ``air_tanks`` (a Piecewise valve law, t in [0, 120], 1,001 outputs, rtol
   1e-8, atol 1e-10): the default route (now CasADi) against BDF (the method its file names)
   and CVODE on the Python route, the largest difference of the states.
@@ -118,6 +120,35 @@ def chain_rows(repeat: int) -> list[str]:
     return rows
 
 
+def kick_rows(repeat: int) -> list[str]:
+    """The chain with an event that resets a state (the first mass slowed by 10 % each
+    time it crosses 0.5 upwards): each restart integrates again from there."""
+    from casadi_comparison import T_EVAL, duffing_system
+
+    from bondsim.signals import sine
+
+    chain = duffing_system(20)
+    kick = [bs.Event("x1 - 0.5", direction=1, reset={"v1": "0.9*v1"}, name="kick")]
+
+    def run(method=None, rtol=1e-6, atol=1e-9):
+        return chain.simulate(T_EVAL, inputs={"F": sine(2.0)}, events=kick, rtol=rtol,
+                              atol=atol, method=method)
+
+    reference = run("CVODE", 1e-11, 1e-13)
+    exact = np.array([e.t for e in reference.events])
+    rows = []
+    for method in (None, "LSODA", "CVODE"):
+        spent, res = best(lambda method=method: run(method), repeat)
+        times = np.array([e.t for e in res.events])
+        error = float(np.max(np.abs(times - exact))) if times.size == exact.size else math.nan
+        state = float(np.max(np.abs(res.x - reference.x)))
+        rows.append(f"| Duffing chain, 5 resets | {method or 'default'} | {res.stats['route']} "
+                    f"| {1e3 * spent:.1f} | {len(res.events)} | {error:.1e} (event times), "
+                    f"{state:.1e} (states) |")
+        TIMES[("kick", method)] = spent
+    return rows
+
+
 def tank_rows(repeat: int) -> list[str]:
     model = load(HERE.parent / "examples" / "gallery" / "air_tanks.toml")
     rows, reference = [], None
@@ -136,13 +167,16 @@ def main() -> None:
     args = parser.parse_args()
     print("| model | method | route | CPU (ms) | events | largest error or difference |")
     print("|---|---|---|---:|---:|---:|")
-    for row in ball_rows(args.repeat) + chain_rows(args.repeat) + tank_rows(args.repeat):
+    rows = ball_rows(args.repeat) + chain_rows(args.repeat) + kick_rows(args.repeat)
+    for row in rows + tank_rows(args.repeat):
         print(row)
     spent = TIMES
     print(f"\nratios: bouncing ball default / LSODA "
           f"{spent['ball', None] / spent['ball', 'LSODA']:.2f}; Duffing chain default with "
           f"events / without {spent['chain', None, True] / spent['chain', None, False]:.2f}, "
-          f"default / CVODE {spent['chain', None, True] / spent['chain', 'CVODE', True]:.2f}")
+          f"default / CVODE {spent['chain', None, True] / spent['chain', 'CVODE', True]:.2f}; "
+          f"with 5 resets default / CVODE {spent['kick', None] / spent['kick', 'CVODE']:.2f}, "
+          f"default / without events {spent['kick', None] / spent['chain', None, False]:.2f}")
 
 
 if __name__ == "__main__":

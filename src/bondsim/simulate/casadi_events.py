@@ -59,6 +59,7 @@ from .values import RunValues
 __all__ = ["EventFunctions", "run_with_events"]
 
 _EPS = 4 * np.finfo(float).eps
+_WINDOW = 32  # detection points of a stretch after a restart, at least
 
 
 def _is_callable(value: Any) -> bool:
@@ -523,13 +524,18 @@ class _Run:
         first = 1  # the grid index of the first point after t_now
         occurrences, rapid, last_switch = 0, 0, None
         t_end = float(self.times[-1])
+        window, since = None, 0  # detection points a stretch takes after a restart
         while t_now < t_end and status == 0:
             edge = next(e for e in self.edges if e > t_now)
             last = int(np.searchsorted(self.grid, edge)) + 1
+            stop = edge
+            if window is not None and first + window < last:
+                last = first + window
+                stop = float(self.grid[last - 1])
             grid = self.grid[first:last]
             with np.errstate(all="ignore"):
-                samples = self._stretch(t_now, short_of_jump(grid, t_now, edge, t_end),
-                                        y_now, on_grid)
+                ends = short_of_jump(grid, t_now, edge, t_end) if stop == edge else grid
+                samples = self._stretch(t_now, ends, y_now, on_grid)
             if self.counts["steps"] > self.options.max_steps:
                 raise _Fallback(f"the run needs more than max_steps = "
                                 f"{self.options.max_steps} steps")
@@ -546,8 +552,9 @@ class _Run:
                 raise _Fallback(f"more than {config.MAX_EVENTS} events and switches")
             if found[1] is None:
                 self._keep(first, last, samples, out_t, out_y)
-                t_now, y_now, g_now, r_now = float(edge), samples[-1], g[-1], r[-1]
+                t_now, y_now, g_now, r_now = float(stop), samples[-1], g[-1], r[-1]
                 first, on_grid = last, True
+                window = None if window is None else 2 * window
                 continue
             k, t_star, i, y_star, g_star, r_star = found[1]
             self._keep(first, first + k, samples[:k], out_t, out_y)
@@ -583,6 +590,12 @@ class _Run:
             t_now, y_now, g_now, r_now = t_star, y_star, g_star, r_star
             first = int(np.searchsorted(self.grid, t_now, side="right"))
             on_grid = bool(self.grid[first - 1] == t_now)
+            # the next stretch goes twice as far as the last gap between restarts
+            # (twice as far each time it holds no event), not to the next jump: what lies
+            # after the next restart is integrated again from there
+            # (a window that ends without an event restarts the solver there, which costs
+            # steps and, at tight tolerances, some accuracy: windows are generous)
+            window, since = max(_WINDOW, 2 * (first - since)), first
         return self._result(out_t, out_y, log, status, message, time.perf_counter() - start)
 
     def _consistent(self, t: float, y: np.ndarray) -> np.ndarray:
