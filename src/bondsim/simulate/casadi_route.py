@@ -12,10 +12,11 @@ function is kept in an in-process cache weakly keyed by the System and, when
 content, so that a later process (or a sweep's worker) loads it instead of compiling again.
 
 What the route does not cover, it declines with a reason (`Unsupported`), and `simulate` then
-takes the Python route and records the reason in ``res.stats["reason"]``: events (user
-events, pivots of the state selection, the switches of piecewise functions are located by
-the Python route's loop), inputs that are Python callables or noise, functions without a
-CasADi counterpart, a non-default code back end. A run that fails on this route (a solver
+takes the Python route and records the reason in ``res.stats["reason"]``: pivots of the
+state selection that hold an algebraic variable, inputs that are Python callables or noise,
+functions without a CasADi counterpart, a non-default code back end. Events and the switches
+of piecewise functions are located between this route's runs
+(`bondsim.simulate.casadi_events`). A run that fails on this route (a solver
 error, a non-finite value, the step limit) is repeated on the Python route, which names the
 time and the expression at fault.
 """
