@@ -714,8 +714,6 @@ class _Run:
         the root of the cubic through the interval's ends and kept inside the shrinking
         bracket; Brent's method on what is left of the bracket should Newton not settle,
         and for a callable condition (whose rate is not known)."""
-        from scipy.optimize import brentq
-
         from .solvers import _past
 
         seen: dict = {}
@@ -783,6 +781,8 @@ class _Run:
                 # the end's sample (from the stretch's run) and the solution from the
                 # interval's start disagree on the sign there: the crossing is at the end
                 return done(hi)
+            from scipy.optimize import brentq  # imported when needed: it takes a while
+
             root = brentq(along, low, high, xtol=_EPS, rtol=_EPS)
         return done(float(_past(along, a, min(max(root, lo), hi), hi)))
 
