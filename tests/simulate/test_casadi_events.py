@@ -250,3 +250,29 @@ def test_passing_events_leave_the_solution_as_it_is_without_them():
                    + [(c[j] + 2 * math.pi * k, "c") for k in range(3) for j in range(2)])
     assert [e[0] for e in res.events] == [name for _, name in exact]
     np.testing.assert_allclose([e.t for e in res.events], [s for s, _ in exact], atol=1e-8)
+
+
+def test_a_callable_condition_of_a_model_with_algebraic_variables_reads_them():
+    """The callable receives the states, then the algebraic variables, as on the Python
+    route: w - 1 read as y[2] stops the drop from x = 2 when x = 1, at sqrt(2/g)."""
+    ground = bs.Event(lambda t, y: y[2] - 1, direction=-1, terminal=True, name="ground")
+    res = dae_ball().simulate(1, x0={"x": 2.0}, events=[ground], rtol=1e-9, atol=1e-12)
+    assert res.stats["route"] == "casadi" and res.status == 1
+    assert res.t[-1] == pytest.approx(math.sqrt(2 / 9.81), abs=1e-7)
+    assert res["x"][-1] == pytest.approx(1.0, abs=1e-7)
+
+
+def test_too_many_events_leave_the_casadi_route_for_the_python_routes_error(monkeypatch):
+    """A sawtooth (x' = 1, x reset to 0 at 1) resets 10 times in [0, 10.5]: above
+    MAX_EVENTS = 5 the Python route takes the run and stops it with its message."""
+    from bondsim import config
+
+    monkeypatch.setattr(config, "MAX_EVENTS", 5)
+    saw = bs.System([x], [1 + 0 * x])
+    tooth = bs.Event("x - 1", direction=1, reset={"x": "0"}, name="tooth")
+    with pytest.raises(SimulationError, match="after 5 events"):
+        saw.simulate(10.5, events=[tooth])
+    monkeypatch.setattr(config, "MAX_EVENTS", 50)
+    res = saw.simulate(10.5, events=[tooth])
+    assert res.stats["route"] == "casadi"
+    np.testing.assert_allclose([e.t for e in res.events], np.arange(1, 11), atol=1e-9)
