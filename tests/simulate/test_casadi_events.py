@@ -276,3 +276,17 @@ def test_too_many_events_leave_the_casadi_route_for_the_python_routes_error(monk
     res = saw.simulate(10.5, events=[tooth])
     assert res.stats["route"] == "casadi"
     np.testing.assert_allclose([e.t for e in res.events], np.arange(1, 11), atol=1e-9)
+
+
+def test_a_reset_changed_between_runs_is_the_one_applied():
+    """The event functions are kept for a run met again; a reset mapping changed in place
+    (an Event is frozen, its mapping is not) is translated again."""
+    reset = {"p_m": "-0.8*p_m"}
+    impact = bs.Event("q_h", direction=-1, reset=reset, name="impact")
+    system = ball()
+    first = system.simulate(1.5, x0={"q_h": 1.0}, params=PARAMS, events=[impact])
+    reset["p_m"] = "-0.5*p_m"
+    second = system.simulate(1.5, x0={"q_h": 1.0}, params=PARAMS, events=[impact])
+    drop = math.sqrt(2 / 9.81)
+    assert first.events[1].t == pytest.approx(drop * (1 + 2 * 0.8), abs=1e-6)
+    assert second.events[1].t == pytest.approx(drop * (1 + 2 * 0.5), abs=1e-6)

@@ -40,7 +40,7 @@ import math
 import threading
 import time
 import weakref
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -419,7 +419,9 @@ _FUNCTIONS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 def _event_functions(model: CasadiModel, system: System,
                      events: Sequence[Event]) -> EventFunctions:
     kept = _FUNCTIONS.setdefault(model, {})
-    key = tuple(id(e) for e in events)
+    # an Event is frozen, but the mapping of its reset is the user's (it may change)
+    key = tuple((id(e), tuple((str(k), str(v)) for k, v in e.reset.items())
+                 if isinstance(e.reset, Mapping) else None) for e in events)
     found = kept.get(key)
     if found is not None and all(a is b for a, b in zip(found.specs, events)):
         return found
