@@ -5,11 +5,13 @@ rely on (their event support is experimental and reports no event times), so a r
 events (`bondsim.Event`) or with piecewise functions in its equations is integrated in
 stretches here, each in one CasADi call without Python in the solver's loop:
 
-1. a stretch (from the start, an input's jump or a restart to the next jump or the end) is
-   integrated onto its output times, refined to at least `bondsim.config.EVENT_SAMPLES`
-   detection points over the run, and every event function (the users' conditions, then
-   the switches of piecewise functions, as the Python route lists them) and its time
-   derivative along the motion are evaluated at all of them in one call;
+1. a stretch (from the start or an input's jump to the next jump or the end; after a
+   restart, twice as far as the last gap between restarts, doubling while it holds no
+   event) is integrated onto its output times, refined to at least
+   `bondsim.config.EVENT_SAMPLES` detection points over the run, and every event function
+   (the users' conditions, then the switches of piecewise functions, as the Python route
+   lists them) and its time derivative along the motion are evaluated at all of them in
+   one call;
 2. the detection intervals are scanned in time order: an interval in which a function
    crosses zero in its direction (scipy's rule), or in which a cubic through the function's
    values and rates at both ends dips across zero (a crossing and return within the
