@@ -1055,3 +1055,27 @@ def test_cli_simulate_of_a_file_naming_a_method_reports_it(tmp_path, capsys):
     code, out, err = in_process_cli(capsys, "simulate", str(path))
     assert code == 0, err
     assert "Radau" in out.splitlines()[0]
+
+
+# --- hybrid runs: the same default ---------------------------------------------------------
+
+def test_hybrid_run_of_a_stiff_mode_never_runs_on_explicit_or_lsoda():
+    """The issue's rule holds for every default run: a hybrid run's modes are integrated by
+    the same back end, and a stiff mode must not land on LSODA by default."""
+    stiff = bs.System([x, y], [-1e6 * x + u, -y], inputs=[u])
+    tick = bs.Transition("a", "a", "t - 0.5", direction=1, name="tick")
+    res = bs.simulate_hybrid({"a": stiff}, [tick], np.linspace(0, 1, 11), "a",
+                             x0={"x": 1.0, "y": 1.0})
+    assert res.success
+    np.testing.assert_allclose(res["y"][-1], np.exp(-1.0), rtol=1e-5)
+    methods = {m.strip() for m in res.stats["method"].split(",")}
+    assert not methods & NOT_FOR_STIFF, res.stats
+
+
+def test_hybrid_run_reports_only_methods_that_ran():
+    mild = bs.System([x], [-x])
+    tick = bs.Transition("a", "a", "t - 0.5", direction=1, name="tick")
+    res = bs.simulate_hybrid({"a": mild}, [tick], np.linspace(0, 1, 11), "a", x0={"x": 1.0})
+    np.testing.assert_allclose(res["x"][-1], np.exp(-1.0), rtol=1e-5)
+    methods = [m.strip() for m in res.stats["method"].split(",")]
+    assert set(methods) <= KNOWN_METHODS, res.stats  # "auto" is a request, not a method

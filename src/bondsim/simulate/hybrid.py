@@ -26,7 +26,7 @@ from ..core.symbols import resolve_values
 from ..core.system import System
 from .compiled import compile_system
 from .events import Event
-from .options import SolverOptions
+from .options import AUTO, SolverOptions
 from .response import SolverStats, TimeResponse, time_grid
 from .result import SimResult
 from .run import _integrate, solver_options
@@ -564,7 +564,7 @@ class HybridSystem:
         self._check_start(mode, t_now, x, values_of(mode)[1], shared)
         segments: list[ModeSegment] = []
         switches: list[tuple[float, str, str, str]] = []
-        stats = SolverStats(opts.method or "")
+        stats: SolverStats | None = None
         span = max(t_end - t_now, 1.0)
         status, message = 0, "reached the end"
         while True:
@@ -579,9 +579,12 @@ class HybridSystem:
             keep = times[(times > t_now) & (times <= t_end)]
             grid = np.union1d(np.concatenate([[t_now], keep]),
                               np.linspace(t_now, t_end, 3))
+            segment_opts, reason = _segment_options(opts, system, compiled, values, t_now, x,
+                                                    t_end - t_now)
             res = _integrate(system, compiled, grid, replace(values, x0=np.array(x, float)),
-                             opts.resolved(system.is_dae), events, partial)
-            stats = stats + res.stats if stats.method else res.stats
+                             segment_opts, events, partial)
+            res = replace(res, stats=replace(res.stats, route="python", reason=reason))
+            stats = res.stats if stats is None else stats + res.stats
             guard = (res.events[-1].event if res.status == 1 and res.events else None)
             stopped = guard is not None and id(guard) in index
             t_stop = float(res.t[-1]) if res.status < 0 else (
@@ -685,6 +688,27 @@ def simulate_hybrid(modes: Sequence[HybridMode] | Mapping[str, Any],
     [1.0, 2.0]
     """
     return HybridSystem(modes, transitions).simulate(t, mode, **options)
+
+
+def _segment_options(opts: SolverOptions, system: System, compiled: Any, values: RunValues,
+                     t0: float, x: Any, span: float) -> tuple[SolverOptions, str]:
+    """The options of one mode's stretch, with ``"auto"`` chosen as `simulate` chooses on
+    the Python route (from the mode's Jacobian where the stretch starts: a stiff mode never
+    runs on an explicit method or LSODA by default), and the account of the choice."""
+    if opts.method != AUTO:
+        return opts, f"method {opts.method!r} was asked for"
+    if system.is_dae:
+        resolved = opts.resolved(True)
+        return resolved, f"a mode with algebraic variables: {resolved.method}"
+    from .choice import choose_method
+
+    try:
+        jac = compiled.jac(t0, np.asarray(x, float), values.u(t0), list(values.params),
+                           sparse=True)
+    except Exception:  # noqa: BLE001 - a mode that fails at its start fails in the run
+        jac = np.full((1, 1), np.inf)
+    choice = choose_method(system, jac, max(span, 0.0), "python")
+    return replace(opts, method=choice.method), choice.reason
 
 
 def _subset(values: Mapping, symbols: Sequence[sympy.Symbol]) -> dict:

@@ -31,7 +31,8 @@ class SolverOptions:
         and the route from the model's size, stiffness and structure (see
         `bondsim.simulate.choice`); or ``RK45``, ``RK23``, ``DOP853``, ``Radau``, ``BDF``,
         ``LSODA`` (scipy), ``CVODE``, ``IDA`` (SUNDIALS, the ``[dae]`` extra). None is the
-        same as ``"auto"``. Runs that cannot choose (hybrid runs) read ``"auto"`` as
+        same as ``"auto"``. Hybrid runs choose for each mode's stretch as `simulate`
+        does on the Python route; `resolved` reads ``"auto"`` as
         `bondsim.config.METHOD_ODE` for explicit state equations and
         `bondsim.config.METHOD_DAE` for models that keep algebraic variables.
     rtol, atol : float
