@@ -452,6 +452,19 @@ def test_duffing_default_tolerances_are_honoured(duffing, duffing_reference):
     assert np.max(np.abs(states_of(res, names) - ref)) < 1e-3 * np.max(np.abs(ref))
 
 
+def test_lagrangian_pendulum_default_route_matches_scipy():
+    """A pendulum from L = T - V (the Lagrange front end): theta'' = -(g/l) sin(theta)."""
+    th, th_dot, gl = sp.symbols("theta theta_dot gl")
+    system = bs.lagrangian([th], T=th_dot**2 / 2, V=-gl * sp.cos(th), params={gl: 9.81})
+    t = np.linspace(0, 3, 31)
+    res = system.simulate(t, x0={"theta": 2.5}, rtol=1e-10, atol=1e-12)
+    ref = solve_ivp(lambda s, q: [q[1], -9.81 * np.sin(q[0])], (0, 3), [2.5, 0.0],
+                    t_eval=t, rtol=1e-12, atol=1e-14, method="DOP853")
+    np.testing.assert_allclose(res["theta"], ref.y[0], atol=1e-6)
+    np.testing.assert_allclose(res["theta_dot"], ref.y[1], atol=1e-6)
+    assert res.stats["route"] in ("casadi", "python") and res.stats["reason"]
+
+
 def test_start_time_other_than_zero_and_absolute_time_signals():
     """x' = (u - x)/tau from x(2) = 0.5 with u = sin t (absolute time)."""
     system = bs.System([x], [(u - x) / tau], inputs=[u], params={tau: 0.5})
@@ -975,6 +988,36 @@ def test_bad_solver_settings_are_refused_naming_them(options, kind, named):
     system = bs.System([x], [-x])
     with pytest.raises(kind, match=named):
         system.simulate(1, x0={"x": 1.0}, **options)
+
+
+def test_bad_run_values_on_the_default_route_are_named():
+    system = bs.System([x], [-k * x + u], inputs=[u], params={k: None})
+    with pytest.raises(bs.ModelError, match="k"):
+        system.simulate(1, x0={"x": 1.0})  # no value for k
+    with pytest.raises(bs.ModelError, match="k"):
+        system.simulate(1, x0={"x": 1.0}, params={"k": float("nan")})
+    with pytest.raises(bs.ModelError, match="increasing"):
+        system.simulate([0.0, 2.0, 1.0], params={"k": 1.0})
+    with pytest.raises(bs.ModelError, match="uu"):
+        system.simulate(1, params={"k": 1.0}, inputs={"uu": 1.0})
+
+
+def test_parameter_defaults_that_are_expressions_follow_the_run_values():
+    m = sp.Symbol("m")
+    system = bs.System([x], [-k * x], params={m: 2.0, k: 3 * m})
+    t = np.linspace(0, 1, 11)
+    np.testing.assert_allclose(system.simulate(t, x0=[1.0])["x"], np.exp(-6 * t), atol=1e-6)
+    np.testing.assert_allclose(system.simulate(t, x0=[1.0], params={"m": 1.0})["x"],
+                               np.exp(-3 * t), atol=1e-6)
+
+
+def test_outputs_of_time_and_inputs_by_symbol_on_the_default_route():
+    w = sp.Symbol("w")
+    system = bs.System([x], [-x + u], inputs=[u], outputs=[w], g=[x * sp.cos(bs.t)])
+    t = np.linspace(0, 2, 21)
+    res = system.simulate(t, inputs={u: signals.step(1.0)}, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(res["x"], 1 - np.exp(-t), atol=1e-7)
+    np.testing.assert_allclose(res["w"], (1 - np.exp(-t)) * np.cos(t), atol=1e-7)
 
 
 def test_bad_method_in_a_sweep_and_a_model_is_named():
