@@ -646,6 +646,21 @@ def test_event_in_time_and_rising_direction():
     np.testing.assert_allclose(res["x"][t < 1.5 - 1e-9], t[t < 1.5 - 1e-9], atol=1e-7)
 
 
+@pytest.mark.parametrize("second", ["2*x - 1", "t - 0.5"])
+@pytest.mark.parametrize("method", [None, "LSODA"])
+def test_events_crossing_at_the_same_instant_are_all_recorded(method, second):
+    """x' = 1 from 0: x - 0.5 and a second function cross zero together at t = 0.5; neither
+    stops the run, so both are events of the run (scipy's rule, the Python route's)."""
+    system = bs.System([x], [u], inputs=[u])
+    events = [bs.Event("x - 0.5", name="a"), bs.Event(second, name="b")]
+    res = system.simulate(np.linspace(0, 1, 11), x0={"x": 0.0}, inputs={"u": 1.0},
+                          events=events, method=method)
+    assert sorted(record[0] for record in res.events) == ["a", "b"], (res.stats["route"],
+                                                                     res.events)
+    np.testing.assert_allclose([record[1] for record in res.events], 0.5, atol=1e-9)
+    assert res.stats["events"] == 2
+
+
 def test_python_callable_event_falls_back_with_a_reason():
     impact = bs.Event(lambda t, state: state[0], direction=-1,
                       reset=lambda t, state: np.array([state[0], -E_REST * state[1]]),
