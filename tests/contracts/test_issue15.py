@@ -228,6 +228,24 @@ def duffing_run(system, **options):
                            params=duffing_params(), **options)
 
 
+def test_large_ladder_derivation_gives_the_hand_written_matrices():
+    """Issue 15's derivation item keeps the same readable System: a 150-section ladder
+    (300 states, where the linear fast path may take over) has the textbook A and B."""
+    n = 150
+    system = bs.BondGraph.from_text(ladder_text(n)).state_equations()
+    assert [s.name for s in system.states] == ladder_names(n)
+    assert [s.name for s in system.inputs] == ["E"]
+    p_L1, q_C1, E = sp.symbols("p_L1 q_C1 E")
+    R1, L1, C1 = sp.symbols("R1 L1 C1")
+    assert sp.expand(system.f[0] - (E - R1 * p_L1 / L1 - q_C1 / C1)) == 0
+    rng = np.random.default_rng(0)
+    R, L, C = (rng.uniform(0.5, 2.0, n) for _ in range(3))
+    A, B, _, _ = system.linearize().numeric(ladder_params(R, L, C))
+    A_hand, B_hand = ladder_matrices(R, L, C)
+    np.testing.assert_allclose(np.asarray(A, float), A_hand, rtol=1e-14, atol=0)
+    np.testing.assert_allclose(np.asarray(B, float), B_hand, rtol=1e-14, atol=0)
+
+
 # --- the default is "auto", and it says what it chose -------------------------------------------
 
 def test_solver_options_default_method_is_auto():
@@ -620,6 +638,21 @@ def test_bouncing_ball_impact_times_and_heights_match_closed_form(method):
     np.testing.assert_allclose(res["h"][~asked], 0.0, atol=1e-6)
 
 
+def test_outputs_with_events_on_the_default_route():
+    """The ball's energy g h + v^2/2 as an output: constant between impacts, times e^2 at
+    each (the reset acts on v only)."""
+    energy = sp.Symbol("energy")
+    system = bs.System([h, v], [v, -g], outputs=[energy], g=[g * h + v**2 / 2],
+                       params={g: G})
+    t = np.linspace(0, 2.5, 126)
+    impact = bs.Event("h", direction=-1, reset={"v": f"-{E_REST}*v"}, name="impact")
+    res = system.simulate(t, x0={"h": H0}, events=[impact], rtol=1e-10, atol=1e-12)
+    asked = np.isin(res.t, t)
+    bounces = np.searchsorted(bounce_times(12), t, side="right")
+    np.testing.assert_allclose(res["energy"][asked], G * H0 * E_REST ** (2 * bounces),
+                               rtol=1e-6)
+
+
 def test_terminal_event_stops_at_the_first_impact():
     stop = bs.Event("h", direction=-1, terminal=True, name="ground")
     res = ball().simulate(3.0, x0={"h": H0}, events=[stop])
@@ -767,6 +800,38 @@ def test_signal_inputs_and_outputs_on_the_default_route(case):
     np.testing.assert_allclose(res["yy"][away], 2 * exact[away] + u_of(SIGNAL_T)[away],
                                atol=2e-7)
     np.testing.assert_allclose(res.outputs["yy"], res["yy"])
+
+
+MORE_SIGNALS = {
+    "sine from t0": lambda: signals.sine(1.0, omega=2.0, phase=0.3, t0=1.0),
+    "damped sine": lambda: signals.damped_sine(1.0, omega=3.0, m=-0.5),
+    "ramp times sine": lambda: signals.ramp(1.0) * signals.sine(1.0),
+    "impulse plus step": lambda: signals.impulse(1.0, t0=0.5) + signals.step(1.0, t0=2.0),
+    "negated step": lambda: -signals.step(1.0, t0=1.0),
+    "table, zero outside": lambda: signals.table([1, 2], [1, 3], extrapolate="zero"),
+}
+
+
+@pytest.mark.parametrize("case", list(MORE_SIGNALS))
+def test_more_signals_give_the_python_routes_trajectory(case):
+    source = MORE_SIGNALS[case]()
+    auto = rc_system().simulate(SIGNAL_T, inputs={"u": source}, rtol=1e-10, atol=1e-12)
+    ref = rc_system().simulate(SIGNAL_T, inputs={"u": source}, method="LSODA", rtol=1e-10,
+                               atol=1e-12)
+    assert auto.stats["route"] == "casadi" or "input u" in auto.stats["reason"], auto.stats
+    np.testing.assert_allclose(auto["x"], ref["x"], atol=1e-7)
+    np.testing.assert_allclose(auto["u"], ref["u"], atol=1e-12)
+    np.testing.assert_allclose(auto["yy"], ref["yy"], atol=2e-7)
+
+
+def test_long_table_falls_back_naming_the_input_and_is_right():
+    knots = np.linspace(0, 4, 1201)
+    values = np.sin(3 * knots)
+    res = rc_system().simulate(SIGNAL_T, inputs={"u": signals.table(knots, values)},
+                               rtol=1e-10, atol=1e-12)
+    assert res.stats["route"] == "casadi" or "input u" in res.stats["reason"], res.stats
+    exact = first_order_piecewise_linear(knots, values, SIGNAL_T)
+    np.testing.assert_allclose(res["x"], exact, atol=1e-7)
 
 
 def test_signals_of_the_issue_stay_on_the_fast_route():
