@@ -298,9 +298,7 @@ def test_model_simulate_defaults_to_auto():
     assert res.stats["method"] in KNOWN_METHODS
     assert res.stats["route"] in ("casadi", "python")
     assert res.stats["reason"]
-    # Mughal Ex. 5.6(a), E = 10 V step: at t_end = 0.1 the capacitor has charged to E
-    # (time constant R1*C = 0.1 s is beside the point: R1 is across the branch), and the
-    # current in L decays; the value only has to match an explicit-method run
+    # the same file's model on a method asked for, at tight tolerances
     ref = model.simulate(method="Radau", rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(res["q_C"], ref["q_C"], rtol=1e-4, atol=1e-9)
 
@@ -440,6 +438,24 @@ def test_every_method_on_the_dae_gives_the_closed_form(method):
     res = dae_system().simulate(t, x0={"x": 2.0}, z0={"z": 1.0}, method=method,
                                 rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(res["z"], dae_exact_z(t), atol=1e-6)
+
+
+@pytest.mark.parametrize("case", ["step", "sine", "table"])
+def test_dae_with_signal_inputs_and_outputs_agrees_across_routes(case):
+    source = {"step": signals.step(1.0, t0=1.0), "sine": signals.sine(1.0),
+              "table": signals.table([0, 1, 2], [0, 1, 0])}[case]
+    w = sp.Symbol("w")
+    system = bs.System([x], [-z + u], inputs=[u], algebraic=[z], residuals=[z**3 + z - x],
+                       outputs=[w], g=[2 * z + u])
+    t = np.linspace(0, 3, 31)
+    runs = [system.simulate(t, x0={"x": 2.0}, z0={"z": 0.3}, inputs={"u": source},
+                            method=method, rtol=1e-10, atol=1e-12)
+            for method in (None, "IDA", "Radau")]
+    assert runs[0].stats["method"] == "IDA"
+    assert runs[0]["z"][0] == pytest.approx(1.0, abs=1e-9)  # made consistent: z^3 + z = 2
+    for other in runs[1:]:
+        np.testing.assert_allclose(runs[0]["z"], other["z"], atol=1e-7)
+        np.testing.assert_allclose(runs[0]["w"], other["w"], atol=2e-7)
 
 
 # --- every route gives the same trajectories --------------------------------------------------
