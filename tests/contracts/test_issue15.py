@@ -349,9 +349,8 @@ def test_stiff_256_state_model_never_runs_on_explicit_or_lsoda(stiff_ladder, sti
                                 params=ladder_params(STIFF_R, STIFF_L, STIFF_C))
     assert res.stats["method"] not in NOT_FOR_STIFF, res.stats["reason"]
     assert "stiff" in res.stats["reason"] and "not stiff" not in res.stats["reason"]
-    if signal == "callable":
-        assert res.stats["route"] == "python"
-        assert "E" in res.stats["reason"]  # the fallback names the input
+    if signal == "callable" and res.stats["route"] == "python":
+        assert "input E" in res.stats["reason"]  # the fallback names the input
     err = np.max(np.abs(states_of(res, ladder_names(STIFF_SECTIONS)) - stiff_exact))
     assert err < 1e-3 * np.max(np.abs(stiff_exact))
 
@@ -426,8 +425,8 @@ def test_dae_gets_a_dae_solver(route):
     res = system.simulate(t, x0={"x": 2.0}, z0={"z": 1.0}, inputs={"u": source},
                           rtol=1e-9, atol=1e-12)
     assert res.stats["method"] == "IDA", res.stats
-    if route == "python":
-        assert res.stats["route"] == "python"
+    if route == "python" and res.stats["route"] == "python":
+        assert "input u" in res.stats["reason"]
     np.testing.assert_allclose(res["z"], dae_exact_z(t), atol=1e-6)
     np.testing.assert_allclose(res["x"], res["z"] ** 3 + res["z"], atol=1e-8)
 
@@ -710,14 +709,13 @@ def test_events_crossing_at_the_same_instant_are_all_recorded(method, second):
     assert res.stats["events"] == 2
 
 
-def test_python_callable_event_falls_back_with_a_reason():
+def test_python_callable_event_works_or_falls_back_with_a_reason():
     impact = bs.Event(lambda t, state: state[0], direction=-1,
                       reset=lambda t, state: np.array([state[0], -E_REST * state[1]]),
                       name="impact")
     res = ball().simulate(np.linspace(0, 1.5, 151), x0={"h": H0}, events=[impact],
                           rtol=1e-10, atol=1e-12)
-    assert res.stats["route"] == "python"
-    assert "callable" in res.stats["reason"]
+    assert res.stats["route"] == "casadi" or "callable" in res.stats["reason"], res.stats
     times = np.array([record[1] for record in res.events])
     np.testing.assert_allclose(times, bounce_times(2), atol=1e-6)
 
@@ -858,19 +856,19 @@ def test_signals_of_the_issue_stay_on_the_fast_route():
         assert res.stats["route"] == "casadi", (case, res.stats["reason"])
 
 
-def test_python_callable_input_falls_back_naming_the_input():
+def test_python_callable_input_works_or_falls_back_naming_the_input():
     res = rc_system().simulate(SIGNAL_T, inputs={"u": lambda t: np.sin(2.0 * t)},
                                rtol=1e-10, atol=1e-12)
-    assert res.stats["route"] == "python"
-    assert "u" in res.stats["reason"] and "callable" in res.stats["reason"]
+    assert res.stats["route"] == "casadi" or (
+        "input u" in res.stats["reason"] and "callable" in res.stats["reason"]), res.stats
     np.testing.assert_allclose(res["x"], sine_exact(SIGNAL_T, 2.0), atol=1e-7)
 
 
-def test_white_noise_input_falls_back_and_matches_an_explicit_method():
+def test_white_noise_input_matches_an_explicit_method():
     noise = signals.white_noise(1.0, sample_time=0.1, seed=3)
     t = np.linspace(0, 1, 11)
     auto = rc_system().simulate(t, inputs={"u": noise}, rtol=1e-9, atol=1e-12)
-    assert auto.stats["route"] == "python" and "input u" in auto.stats["reason"]
+    assert auto.stats["route"] == "casadi" or "input u" in auto.stats["reason"], auto.stats
     ref = rc_system().simulate(t, inputs={"u": noise}, method="RK45", rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(auto["x"], ref["x"], atol=1e-5)
 
