@@ -99,11 +99,19 @@ _LAZY = (dict.fromkeys(_ANALYSIS, "analysis") | dict.fromkeys(_LAGRANGE, "lagran
          | dict.fromkeys(("sweep", "SweepTable"), "simulate.sweep") | {"draw": "viz.drawing"})
 
 
+_SUBPACKAGES = ("signals", "analysis", "control", "lagrange", "components", "simulate", "io",
+                "export", "viz", "edit", "bondgraph", "core")
+
+
 def __getattr__(name: str):
     if name in _LAZY:
         from importlib import import_module
 
         return getattr(import_module(f".{_LAZY[name]}", __name__), name)
+    if name in _SUBPACKAGES:  # `bs.signals.sine` without an `import bondsim.signals` first
+        from importlib import import_module
+
+        return import_module(f".{name}", __name__)
     raise AttributeError(f"module 'bondsim' has no attribute {name!r}")
 
 

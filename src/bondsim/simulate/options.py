@@ -87,7 +87,8 @@ max_steps=500000)
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise TypeError(f"{name} must be a number, got {value!r}")
             if math.isnan(value) or value <= 0 or (math.isinf(value) and name != "max_step"):
-                raise ModelError(f"{name} must be a positive finite number, got {value!r}")
+                finite = "" if name == "max_step" else " finite"
+                raise ModelError(f"{name} must be a positive{finite} number, got {value!r}")
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int):
             raise TypeError(f"max_steps must be an integer, got {self.max_steps!r}")
         if self.max_steps <= 0:
