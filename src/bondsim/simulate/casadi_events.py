@@ -667,21 +667,39 @@ class _Run:
                 brackets = self._brackets(span)
                 if not brackets:
                     break
-                t_star, i, y_star, g_star, r_star = min(
-                    (self._locate(span, *bracket) for bracket in brackets),
-                    key=lambda found: found[0])
-                ends = i >= len(functions.specs) or functions.specs[i].terminal \
-                    or functions.resets[i] is not None
-                if ends:
-                    return passing, (int(k), t_star, i, y_star, g_star, r_star)
-                log.append(EventRecord(functions.specs[i], t_star, y_star[:n].copy()))
-                passing += 1
+                # every crossing of the interval, in time order: the passing events up to
+                # the first event that ends the stretch are all recorded (functions that
+                # cross at the same instant are all events of the run, scipy's rule)
+                found = sorted((self._locate(span, *bracket) for bracket in brackets),
+                               key=lambda located: (located[0], located[1]))
+                ending = next((f for f in found if self._ends(f[1])), None)
+                kept = [f for f in found if not self._ends(f[1])
+                        and (ending is None or f[0] <= ending[0])]
+                for t_star, i, y_star, _, _ in kept:
+                    log.append(EventRecord(functions.specs[i], t_star, y_star[:n].copy()))
+                passing += len(kept)
                 if passing > config.MAX_EVENTS:
                     raise _Fallback(f"more than {config.MAX_EVENTS} events and switches")
+                if ending is not None:
+                    t_star, i, y_star, g_star, r_star = ending
+                    return passing, (int(k), t_star, i, y_star, g_star, r_star)
+                at_end = [f[1] for f in kept if f[0] >= span.t_b]
+                if at_end and k + 1 < len(grid):
+                    # found on the sample itself (zero there): the next interval starts
+                    # from that zero, which counts from where the function goes
+                    before[k + 1, at_end] = g[k + 1, at_end]
+                t_star, i, y_star, g_star, r_star = kept[-1]
                 g_star = np.where(g_star == 0, span.g_b, g_star)
                 span = _Interval(t_star, y_star, g_star, r_star, span.t_b, span.y_b,
                                  span.g_b, span.r_b)
         return passing, None
+
+    def _ends(self, i: int) -> bool:
+        """Whether function `i`'s crossing ends the stretch (a switch, a terminal event, an
+        event that resets states)."""
+        functions = self.functions
+        return i >= len(functions.specs) or functions.specs[i].terminal \
+            or functions.resets[i] is not None
 
     def _brackets(self, span: _Interval) -> list:
         """Each function's crossing in the interval in its direction, as ``(i, lo, hi,
