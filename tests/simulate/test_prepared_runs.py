@@ -241,19 +241,31 @@ def test_a_final_integrator_is_bound_and_reused(monkeypatch):
 
 def test_a_bound_compiled_integrator_is_left_inside_without_compilation(monkeypatch):
     from bondsim.simulate.casadi_route import without_compilation
+    from bondsim.simulate.jit import wait_for_compilations
 
+    bound_runs = []
+    bound_run = CasadiModel._integrate_bound
+
+    def counting_bound(self, *a, **kw):
+        bound_runs.append(self.reason)
+        return bound_run(self, *a, **kw)
+
+    monkeypatch.setattr(CasadiModel, "_integrate_bound", counting_bound)
     monkeypatch.setattr(config, "JIT_FROM", 1)
     system = lag()
     args = {"x0": {"x": 1.0}, "params": {"k": 2.0}}
     first = system.simulate(1.0, **args)  # the virtual machine
-    compiled = system.simulate(1.0, **args)  # compiled to C now, and bound
-    if "compiled to C" not in compiled.stats["reason"]:
-        pytest.skip("no C compiler")
+    system.simulate(1.0, **args)  # starts the compiler
+    wait_for_compilations()
+    compiled = system.simulate(1.0, **args)  # loads the compiled integrator, and binds it
+    if "virtual machine" in compiled.stats["reason"]:  # no C compiler here
+        pytest.skip(f"not compiled: {compiled.stats['reason']}")
+    assert not bound_runs
     again = system.simulate(1.0, **args)
-    assert "compiled to C" in again.stats["reason"]
+    assert len(bound_runs) == 1 and again.stats["reason"] == compiled.stats["reason"]
     with without_compilation():
         plain = system.simulate(1.0, **args)
-    assert "virtual machine" in plain.stats["reason"]
+    assert len(bound_runs) == 1 and "virtual machine" in plain.stats["reason"]
     for res in (compiled, again, plain):
         assert res.x.tobytes() == first.x.tobytes()
     np.testing.assert_allclose(first["x"], np.exp(-2.0 * first.t), atol=1e-6)
