@@ -14,7 +14,8 @@ import sympy
 
 from .. import config
 
-__all__ = ["derivative", "jacobian", "sparse_matrix", "linear_coefficient"]
+__all__ = ["derivative", "jacobian", "jacobian_entries", "sparse_matrix",
+           "linear_coefficient"]
 
 
 def jacobian(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> sympy.MatrixBase:
@@ -44,23 +45,56 @@ def jacobian(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> sympy.MatrixBa
     [      k, 2*y],
     [sign(x),   0]])
     """
+    return sparse_matrix(len(exprs), len(wrt), jacobian_entries(exprs, wrt))
+
+
+def jacobian_entries(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> dict:
+    """The nonzero entries of `jacobian`, ``(i, j) -> value``, row by row.
+
+    Parameters
+    ----------
+    exprs : sympy.Matrix or sequence of sympy.Expr
+    wrt : sequence of sympy.Symbol
+
+    Returns
+    -------
+    dict
+        The entries `jacobian` puts in its matrix (no zero number), in increasing row
+        order: what ``jacobian(exprs, wrt).todok()`` gives, without building the matrix.
+
+    Examples
+    --------
+    >>> x, y, k = sympy.symbols("x y k")
+    >>> jacobian_entries([k * x + y**2, x - x], [x, y])
+    {(0, 0): k, (0, 1): 2*y}
+    """
     columns = {x: j for j, x in enumerate(wrt)}
     entries: dict[tuple[int, int], list] = {}
+    if isinstance(exprs, sympy.MatrixBase):
+        exprs = exprs.flat()  # a column's entries at once, not one __getitem__ each
+    add_terms = sympy.Add.make_args
     for i, expr in enumerate(exprs):
-        for term in sympy.Add.make_args(expr):
+        for term in add_terms(expr):
             linear = _linear_term(term, columns)
             if linear is not None:  # most terms of a model: read the coefficient
                 x, d = linear
-                entries.setdefault((i, columns[x]), []).append(d)
+                key = (i, columns[x])
+                if key in entries:
+                    entries[key].append(d)
+                else:
+                    entries[key] = [d]
                 continue
             for x in term.free_symbols & columns.keys():
                 coeff, rest = term.as_independent(x, as_Add=False)
                 d = coeff if rest == x else _real_diff(term, x)
                 if d != 0:
                     entries.setdefault((i, columns[x]), []).append(d)
-    total = {key: terms[0] if len(terms) == 1 else sympy.Add(*terms)
-             for key, terms in entries.items()}
-    return sparse_matrix(len(exprs), len(wrt), {k: v for k, v in total.items() if v != 0})
+    out = {}
+    for key, terms in entries.items():
+        value = terms[0] if len(terms) == 1 else sympy.Add(*terms)
+        if not (value.is_Number and not value):  # what a sparse matrix drops: 0 and 0.0
+            out[key] = value
+    return out
 
 
 def linear_coefficient(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr | None:

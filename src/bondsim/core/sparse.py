@@ -54,25 +54,51 @@ def frozen_sparse(rows: int, cols: int, entries: dict) -> sympy.ImmutableSparseM
     (True, {(0, 1): a, (1, 0): 2})
     """
     cls = sympy.ImmutableSparseMatrix
-    smat = {}
+    integer, basic_new, pair = sympy.Integer, sympy.Basic.__new__, sympy.Tuple
+    smat: dict = {}
+    dod: dict = {}  # what cls._smat_to_DomainMatrix builds from smat, without its second scan
+    types = set()
     for (i, j), value in entries.items():
-        value = as_expression(value)
-        if value != 0:
-            smat[int(i), int(j)] = value
-    rep = cls._smat_to_DomainMatrix(rows, cols, smat)
-    items = [
-        sympy.Basic.__new__(sympy.Tuple, sympy.Basic.__new__(
-            sympy.Tuple, sympy.Integer(i), sympy.Integer(j)), value)
-        for (i, j), value in smat.items()
-    ]
+        if not isinstance(value, sympy.Basic):
+            value = as_expression(value)
+        if value.is_Number and value == 0:  # what `value != 0` drops (0, not 0.0)
+            continue
+        i, j = int(i), int(j)
+        smat[i, j] = value
+        types.add(value.__class__)
+        row = dod.get(i)
+        if row is None:
+            dod[i] = {j: value}
+        else:
+            row[j] = value
+    rep = cls._dod_to_DomainMatrix(rows, cols, dod, types)
+    indices: dict[int, sympy.Integer] = {}
+    keys, items = [], []
+    for (i, j), value in smat.items():
+        for k in (i, j):
+            if k not in indices:
+                indices[k] = integer(k)
+        key = basic_new(pair, indices[i], indices[j])
+        keys.append(key)
+        items.append(basic_new(pair, key, value))
+    # the node count of the item Tuple(Tuple(i, j), value) is 4 + the value's, so the items
+    # go in the order of (count, position): by position first (a sort that runs in linear
+    # time on entries given row by row), then grouped by count, keeping that order
+    positions = list(smat)
+    by_position = sorted(range(len(positions)), key=positions.__getitem__)
     memo: dict[int, float] = {}
-    # the node count of the item Tuple(Tuple(i, j), value) is 4 + the value's
-    keyed = sorted(((4 + _node_count(value, memo), position, item)
-                    for (position, value), item in zip(smat.items(), items)),
-                   key=lambda k: k[:2])
-    table = sympy.Basic.__new__(sympy.Dict, *(item for _, _, item in keyed))
+    values = list(smat.values())
+    groups: dict[float, list] = {}
+    for k in by_position:
+        count = _node_count(values[k], memo)
+        group = groups.get(count)
+        if group is None:
+            groups[count] = [items[k]]
+        else:
+            group.append(items[k])
+    table = basic_new(sympy.Dict, *(item for count in sorted(groups) for item in groups[count]))
     table.elements = frozenset(items)
-    table._dict = dict(items)
-    matrix = sympy.Basic.__new__(cls, sympy.Integer(rows), sympy.Integer(cols), table)
+    table._dict = dict(zip(keys, values))
+    matrix = basic_new(cls, integer(rows), integer(cols), table)
     matrix._rows, matrix._cols, matrix._rep = rows, cols, rep
     return matrix

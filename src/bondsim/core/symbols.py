@@ -11,7 +11,7 @@ import sympy
 from .errors import ModelError
 
 __all__ = ["t", "derivative_symbol", "resolve_values", "symbol_names", "free_parameters",
-           "symbols_in"]
+           "symbols_in", "symbols_checked"]
 
 #: Time, a plain symbol so that ``sympy.Symbol("t")`` in user code is the same.
 t = sympy.Symbol("t")
@@ -192,3 +192,55 @@ def symbols_in(exprs: Iterable[Any]) -> set[sympy.Symbol]:
         elif expr.args:
             free |= expr.free_symbols
     return free
+
+
+def symbols_checked(exprs: Iterable[sympy.Basic], atoms: Iterable[sympy.Basic]
+                    ) -> tuple[set[sympy.Symbol], int | None]:
+    """The free symbols of many expressions, and the first of them that holds one of `atoms`.
+
+    One walk for what ``symbols_in(exprs)`` and ``[e.has(*atoms) for e in exprs]`` give, each
+    distinct sum, product and power walked once (as in `symbols_in`); other nodes answer with
+    their own ``has`` and ``free_symbols``. The walk stops at the first expression that holds
+    an atom.
+
+    Parameters
+    ----------
+    exprs : iterable of sympy expressions
+    atoms : iterable of sympy atoms
+        Such as ``zoo``, ``nan``, ``oo``, ``-oo``.
+
+    Returns
+    -------
+    free : set of sympy.Symbol
+        The free symbols of the expressions walked (all of them when none holds an atom).
+    index : int or None
+        The position of the first expression holding one of `atoms`, or None.
+
+    Examples
+    --------
+    >>> x, k = sympy.symbols("x k")
+    >>> free, index = symbols_checked([-k * x, x / 0], [sympy.zoo, sympy.nan])
+    >>> sorted(free, key=str), index
+    ([k, x], 1)
+    """
+    atoms = tuple(atoms)
+    refused = set(atoms)
+    free: set[sympy.Symbol] = set()
+    seen: set[int] = set()
+    for index, expr in enumerate(exprs):
+        stack = [expr]
+        while stack:
+            node = stack.pop()
+            if node.__class__ in _PLAIN:
+                if id(node) not in seen:  # the objects are alive: held by `exprs`
+                    seen.add(id(node))
+                    stack.extend(node.args)
+            elif node.is_Symbol:
+                free.add(node)
+            elif node.args:
+                if node.has(*atoms):
+                    return free, index
+                free |= node.free_symbols
+            elif node in refused:
+                return free, index
+    return free, None

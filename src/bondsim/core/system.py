@@ -12,14 +12,16 @@ from typing import Any
 import numpy as np
 import sympy
 
+from .. import config
 from .collector import collector_paused
 from .derivatives import jacobian as _jacobian
+from .derivatives import jacobian_entries
 from .derivatives import sparse_matrix as _matrix
 from .energy import Energy, Entropy
 from .errors import ModelError, optional_import
 from .expressions import as_expression
 from .sparse import frozen_sparse
-from .symbols import derivative_symbol, free_parameters, resolve_values, symbols_in, t
+from .symbols import derivative_symbol, resolve_values, symbols_checked, symbols_in, t
 
 __all__ = ["System", "LinearSystem", "FrozenDict", "Symbols"]
 
@@ -286,8 +288,8 @@ class System:
         setattr_(self, "entropy", Entropy.coerce(entropy))
         setattr_(self, "pseudo", pseudo)
         self._check_names()
-        self._check_defined()
-        setattr_(self, "params", FrozenDict(self._collect_params(params or {})))
+        free = self._check_defined()
+        setattr_(self, "params", FrozenDict(self._collect_params(params or {}, free)))
 
     def replace(self, **changes: Any) -> System:
         """A new, validated System with some fields changed.
@@ -358,21 +360,27 @@ class System:
                     raise ModelError(f"name {s.name!r} is used twice: {seen[s.name]} and {role}")
                 seen[s.name] = role
 
-    def _check_defined(self) -> None:
-        """Refuse equations undefined for every value (a division by a zero constant)."""
-        undefined = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
-        rows = [(f"{derivative_symbol(x).name}", e) for x, e in zip(self.states, self.f)]
-        rows += [(f"output {y.name}", e) for y, e in zip(self.outputs, self.g)]
-        rows += [(f"residual of {z.name}", e) for z, e in zip(self.algebraic, self.residuals)]
-        for what, expr in rows:
-            if expr.has(*undefined):
-                raise ModelError(
-                    f"{what} = {sympy.sstr(expr)} is undefined for every value of its "
-                    "variables (a division by zero: a zero parameter, modulus, compliance or "
-                    "inertance?)"
-                )
+    def _check_defined(self) -> set[sympy.Symbol]:
+        """Refuse equations undefined for every value (a division by a zero constant); the
+        free symbols of the equations (found in the same walk)."""
+        rows = [self.f.flat(), self.g.flat(), self.residuals.flat()]
+        free, index = symbols_checked((e for row in rows for e in row), _UNDEFINED)
+        if index is None:
+            return free
+        names = [derivative_symbol(x).name for x in self.states]
+        names += [f"output {y.name}" for y in self.outputs]
+        names += [f"residual of {z.name}" for z in self.algebraic]
+        expr = [e for row in rows for e in row][index]
+        raise ModelError(
+            f"{names[index]} = {sympy.sstr(expr)} is undefined for every value of its "
+            "variables (a division by zero: a zero parameter, modulus, compliance or "
+            "inertance?)"
+        )
 
-    def _collect_params(self, given: Mapping[Any, Any]) -> dict[sympy.Symbol, Any]:
+    def _collect_params(self, given: Mapping[Any, Any], free: set[sympy.Symbol]
+                        ) -> dict[sympy.Symbol, Any]:
+        """The parameters: those `given` (checked), then the other `free` symbols of the
+        equations and of the dependent states, sorted by name."""
         taken = set(self.states) | set(self.inputs) | set(self.algebraic) | {self.time}
         params: dict[sympy.Symbol, Any] = {}
         for key, value in given.items():
@@ -385,8 +393,9 @@ class System:
             if symbol in taken:
                 raise ModelError(f"{symbol} is a parameter and also a state, input or variable")
             params[symbol] = _check_default(symbol, value)
-        exprs = [self.f, self.g, self.residuals, *self.dependent.values()]
-        for symbol in free_parameters(exprs, taken | set(params)):
+        if self.dependent:
+            free = free | symbols_in(self.dependent.values())
+        for symbol in sorted(free - taken - params.keys(), key=lambda s: s.name):
             params[symbol] = None
         return params
 
@@ -487,13 +496,20 @@ class System:
             chosen = {p: v for p, v in self.params.items() if v is not None}
             chosen |= resolve_values(params, list(self.params), "parameter")
             point |= {p: as_expression(v) for p, v in chosen.items()}
-        A = _jacobian(self.f, self.states)
-        B = _jacobian(self.f, self.inputs)
-        C = _jacobian(self.g, self.states)
-        D = _jacobian(self.g, self.inputs)
         if self.is_dae:
+            A = _jacobian(self.f, self.states)
+            B = _jacobian(self.f, self.inputs)
+            C = _jacobian(self.g, self.states)
+            D = _jacobian(self.g, self.inputs)
             A, B, C, D, point = self._eliminate_algebraic(A, B, C, D, point, z0)
-        matrices = [self._at(M, point, name) for M, name in zip((A, B, C, D), "ABCD")]
+            matrices = [self._at(M, point, name) for M, name in zip((A, B, C, D), "ABCD")]
+        else:  # from the entries to the matrices at the point, no sparse matrix in between
+            f, g = self.f.flat(), self.g.flat()
+            matrices = [
+                self._entries_at(jacobian_entries(exprs, wrt), len(exprs), len(wrt), point,
+                                 name)
+                for exprs, wrt, name in ((f, self.states, "A"), (f, self.inputs, "B"),
+                                         (g, self.states, "C"), (g, self.inputs, "D"))]
         return LinearSystem(
             *matrices, states=self.states, inputs=self.inputs, outputs=self.outputs,
             params=self.params,
@@ -672,20 +688,30 @@ class System:
 
     @staticmethod
     def _at(M: sympy.MatrixBase, point: dict, name: str) -> sympy.MatrixBase:
-        entries = {}
-        for (i, j), value in M.todok().items():
-            if _untouched(value, point):  # most entries of a large model: nothing to put in
-                entries[i, j] = value
-                continue
-            value = value.xreplace(point)
-            if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
-                raise ModelError(
-                    f"{name}[{i}, {j}] is undefined at the operating point ({value}); "
-                    "linearize at another point"
-                )
-            if value != 0:
-                entries[i, j] = value
-        return _matrix(M.rows, M.cols, entries)
+        return System._entries_at(M.todok(), M.rows, M.cols, point, name)
+
+    @staticmethod
+    def _entries_at(entries: dict, rows: int, cols: int, point: dict, name: str
+                    ) -> sympy.MatrixBase:
+        """The matrix of `entries` (nonzero, row by row) at `point`: dense when small, else
+        the immutable sparse matrix `LinearSystem` keeps (built once, by `frozen_sparse`)."""
+        dense = rows * cols <= config.DENSE_LIMIT
+        at = {}
+        # a dense matrix is checked in row-major order (the first undefined entry named)
+        for (i, j), value in sorted(entries.items()) if dense else entries.items():
+            # most entries of a large model are untouched: nothing to put in, nothing to check
+            if not _untouched(value, point):
+                value = value.xreplace(point)
+                if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
+                    raise ModelError(
+                        f"{name}[{i}, {j}] is undefined at the operating point ({value}); "
+                        "linearize at another point"
+                    )
+            if not (value.is_Number and not value):  # what a sparse matrix drops: 0 and 0.0
+                at[i, j] = value
+        if dense:
+            return _matrix(rows, cols, at)
+        return frozen_sparse(rows, cols, at)
 
     def equilibrium(self, u0: Any = None, guess: Any = None, params: Any = None, *,
                     fix: Any = None, free: Any = None) -> dict:
@@ -1118,6 +1144,9 @@ class LinearSystem:
         """
         response = _backend("analysis.responses").forced_response
         return response(self, t, u, x0=x0, params=params)
+
+
+_UNDEFINED = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
 
 
 def _plain_factor(factor: sympy.Expr, point: dict) -> bool:
