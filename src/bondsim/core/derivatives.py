@@ -65,8 +65,8 @@ def jacobian_entries(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> dict:
     Examples
     --------
     >>> x, y, k = sympy.symbols("x y k")
-    >>> jacobian_entries([k * x + y**2, x - x], [x, y])
-    {(0, 0): k, (0, 1): 2*y}
+    >>> sorted(jacobian_entries([k * x + y**2, x - x], [x, y]).items())
+    [((0, 0), k), ((0, 1), 2*y)]
     """
     columns = {x: j for j, x in enumerate(wrt)}
     entries: dict[tuple[int, int], list] = {}
