@@ -76,6 +76,8 @@ def jacobian_entries(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> dict:
     for i, expr in enumerate(exprs):
         for term in add_terms(expr):
             linear = _linear_term(term, columns)
+            if linear is _FREE:
+                continue
             if linear is not None:  # most terms of a model: read the coefficient
                 x, d = linear
                 key = (i, columns[x])
@@ -118,19 +120,29 @@ def linear_coefficient(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr | None:
     (-1/C, None, 1)
     """
     linear = _linear_term(expr, {x: 0})
-    return None if linear is None else linear[1]
+    return None if linear is None or linear is _FREE else linear[1]
+
+
+_FREE = ("free",)  # what `_linear_term` answers for a term that holds no variable
 
 
 def _linear_term(term: sympy.Expr, columns) -> tuple[sympy.Symbol, sympy.Expr] | None:
-    """``(x, c)`` when `term` is ``c*x`` for one of `columns` and `c` holds none of them.
+    """``(x, c)`` when `term` is ``c*x`` for one of `columns` and `c` holds none of them;
+    `_FREE` when the term holds none of them (its derivatives are zero); else None.
 
     Reads the factors of a product instead of `as_independent`: removing one factor from a
     canonical product leaves the canonical product of the others, so `c` is the expression
-    sympy would build.
+    sympy would build. A factor that is a number, a symbol or a power of a symbol is read
+    without a free-symbol scan, so a term free of the variables (most terms of a model, for
+    the Jacobian in the inputs) costs no walk either.
     """
     if term in columns:
         return term, sympy.S.One
     if not term.is_Mul:
+        if term.is_Symbol or term.is_Number:
+            return _FREE
+        if term.is_Pow and term.base.is_Symbol and term.exp.is_Number:
+            return None if term.base in columns else _FREE
         return None
     factors = term.args
     found = None
@@ -147,7 +159,7 @@ def _linear_term(term: sympy.Expr, columns) -> tuple[sympy.Symbol, sympy.Expr] |
         elif any(s in columns for s in factor.free_symbols):
             return None
     if found is None:
-        return None
+        return _FREE
     rest = factors[:found] + factors[found + 1:]
     coeff = rest[0] if len(rest) == 1 else sympy.Mul._from_args(rest, term.is_commutative)
     return factors[found], coeff

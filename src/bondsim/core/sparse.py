@@ -27,7 +27,15 @@ def _node_count(expr: sympy.Basic, memo: dict) -> float:
         return 1
     count = memo.get(id(expr))  # the objects are alive: held by the matrix's entries
     if count is None:
-        count = memo[id(expr)] = 1 + sum(_node_count(a, memo) for a in args)
+        count = 1
+        for arg in args:  # leaves counted here: most arguments of a model's entries
+            if arg.is_Float:
+                count += 0.5
+            elif arg.args:
+                count += _node_count(arg, memo)
+            else:
+                count += 1
+        memo[id(expr)] = count
     return count
 
 
