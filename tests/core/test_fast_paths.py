@@ -20,9 +20,10 @@ from hypothesis import strategies as st
 import bondsim as bs
 from bondsim.bondgraph.elements import stored_energy
 from bondsim.core.collector import collector_paused
-from bondsim.core.derivatives import jacobian
+from bondsim.core.derivatives import jacobian, jacobian_entries
 from bondsim.core.sparse import frozen_sparse
 from bondsim.core.structure import Block, _blt, _causal_order, _tear
+from bondsim.core.symbols import symbols_checked
 
 X = sympy.symbols("x0:4")
 P = sympy.symbols("a b c")
@@ -292,3 +293,76 @@ def test_canonical_products_of_the_linear_path_are_sympys(powers, number):
     reference = sympy.Mul(number, *(sympy.Symbol(n) ** k for n, k in powers))
     assert built == reference and built.args == reference.args
     assert hash(built) == hash(reference) and sympy.srepr(built) == sympy.srepr(reference)
+
+
+# -- issue 15, engineer growth: the linearization's entries, matrices and symbols -----------------
+
+UNDEFINED = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(_expressions(), min_size=1, max_size=4))
+def test_jacobian_entries_are_the_entries_of_the_jacobian(exprs):
+    entries = jacobian_entries(exprs, X)
+    assert entries == jacobian(sympy.Matrix(exprs), X).todok()
+    rows = [i for i, _ in entries]
+    assert rows == sorted(rows)  # row by row, as a sparse matrix keeps them
+
+
+def test_frozen_sparse_drops_the_zeros_sympy_drops():
+    a = sympy.Symbol("a")
+    entries = {(1, 2): a, (0, 0): sympy.Float(0.0), (0, 1): sympy.Integer(0), (1, 0): 2 * a}
+    fast = frozen_sparse(2, 3, entries)
+    reference = sympy.ImmutableSparseMatrix(2, 3, entries)
+    assert fast.args == reference.args and hash(fast) == hash(reference)
+    assert fast.todok() == reference.todok() == {(1, 2): a, (1, 0): 2 * a}
+
+
+@pytest.mark.parametrize("x0", [None, {"q_C1": "T0", "p_L2": 1.5}])
+def test_large_linearization_is_sympys_sparse_matrix_of_the_jacobian(x0):
+    """A 204-state ladder (A beyond config.DENSE_LIMIT entries): each matrix is what sympy
+    builds from the Jacobian at the point, item for item and in the same order."""
+    system = bs.BondGraph.from_text(ladder_text(102)).state_equations()
+    lin = system.linearize(x0=x0, u0={"E": 2})
+    point = {x: 0 for x in system.states} | {system.inputs[0]: 2}
+    point |= {sympy.Symbol(k): bs.core.expressions.as_expression(v)
+              for k, v in (x0 or {}).items()}
+    J = jacobian(system.f, system.states)
+    reference = sympy.ImmutableSparseMatrix(J.rows, J.cols, {
+        k: v.xreplace(point) for k, v in J.todok().items()})
+    assert type(lin.A) is type(reference)
+    assert lin.A.args == reference.args and hash(lin.A) == hash(reference)
+    assert list(lin.A.todok().items()) == list(reference.todok().items())
+    assert list(lin.A.args[2].items()) == list(reference.args[2].items())
+    assert lin.A._rep == reference._rep
+    assert lin.A.args[2].elements == reference.args[2].elements
+    B = jacobian(system.f, system.inputs).xreplace(point).as_immutable()  # small: dense
+    assert type(lin.B) is type(B) and lin.B.args == B.args
+    assert list(lin.params) == list(system.params)  # a linear model: A is the same anywhere
+
+
+def _with_undefined():
+    leaves = st.sampled_from([*ATOMS, *UNDEFINED])
+    return st.recursive(leaves, lambda inner: st.one_of(
+        st.tuples(inner, inner).map(lambda ab: sympy.Add(*ab, evaluate=False)),
+        st.tuples(inner, inner).map(lambda ab: sympy.Mul(*ab, evaluate=False)),
+        inner.map(sympy.sin),
+        inner.map(lambda a: sympy.Pow(a, 2, evaluate=False)),
+    ), max_leaves=6)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(_with_undefined(), min_size=1, max_size=4))
+def test_symbols_checked_is_has_and_free_symbols(exprs):
+    free, index = symbols_checked(exprs, UNDEFINED)
+    holding = [k for k, e in enumerate(exprs) if e.has(*UNDEFINED)]
+    assert index == (holding[0] if holding else None)
+    if index is None:
+        assert free == set().union(*(e.free_symbols for e in exprs))
+
+
+def test_an_undefined_output_is_named():
+    x, y, k = sympy.symbols("x y k")
+    with pytest.raises(bs.ModelError, match=r"output y = zoo\*k is undefined for every"):
+        bs.System([x], [-x], outputs=[y], g=[k / 0])
+    assert list(bs.System([x], [-k * x], outputs=[y], g=[y * 0 + x]).params) == [k]

@@ -69,7 +69,7 @@ def frozen_sparse(rows: int, cols: int, entries: dict) -> sympy.ImmutableSparseM
     for (i, j), value in entries.items():
         if not isinstance(value, sympy.Basic):
             value = as_expression(value)
-        if value.is_Number and value == 0:  # what `value != 0` drops (0, not 0.0)
+        if value.is_Number and not value:  # what sympy drops: 0 and 0.0
             continue
         i, j = int(i), int(j)
         smat[i, j] = value
