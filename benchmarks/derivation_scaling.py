@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import gc
 import os
 import platform
 import time
@@ -125,12 +126,37 @@ def duffing_text(masses: int) -> str:
     return "\n".join(lines)
 
 
+class Collections:
+    """CPU seconds Python's cyclic garbage collector spends, read through `gc.callbacks`: a
+    derivation pauses it, and the collections after the pause walk every object the paused
+    stage made, wherever they fall (reported apart, still inside the stage times)."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        self._start = 0.0
+        gc.callbacks.append(self._callback)
+
+    def _callback(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self._start = time.process_time()
+        else:
+            self.seconds += time.process_time() - self._start
+
+
+COLLECTIONS = Collections()
+
+
 class Clock:
-    """Wall and CPU seconds of each stage."""
+    """Wall and CPU seconds of each stage, and the collector's CPU seconds within them."""
 
     def __init__(self):
         self.stages: dict[str, tuple[float, float]] = {}
         self._start = (time.perf_counter(), time.process_time())
+        self._collected = COLLECTIONS.seconds
+
+    def collector(self) -> float:
+        """CPU seconds of garbage collections since the clock started."""
+        return COLLECTIONS.seconds - self._collected
 
     def lap(self, name: str) -> None:
         now = (time.perf_counter(), time.process_time())
@@ -191,16 +217,19 @@ def text_tables(text_max: int, duffing: int, general_max: int = 10_000) -> None:
     print("| states | parse | causality | equations | A, B, C, D | total wall | total CPU |"
           " CPU per state (ms) | general route CPU | ratio |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    totals = {}
+    totals, collected = {}, {}
     for n in sizes:
         clock = measure_text(n)
         wall, cpu = clock.total()
         totals[n] = (wall, cpu)
+        collected[n] = clock.collector()
         cells = " | ".join(f"{w:.2f} / {c:.2f}" for w, c in clock.stages.values())
         general = f"{measure_general(n):.2f}" if n <= general_max else ""
         ratio = f"{float(general) / cpu:.1f}x" if general else ""
         print(f"| {n} | {cells} | {wall:.2f} | {cpu:.2f} | {1000 * cpu / n:.2f} | {general} | "
               f"{ratio} |", flush=True)
+    print("\nof which the garbage collector (CPU s): " + ", ".join(
+        f"{n}: {c:.2f}" for n, c in collected.items()))
     for n in sizes:
         if 10 * n in totals:
             (w1, c1), (w2, c2) = totals[n], totals[10 * n]
