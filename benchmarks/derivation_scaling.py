@@ -152,16 +152,17 @@ class Clock:
     def __init__(self):
         self.stages: dict[str, tuple[float, float]] = {}
         self._start = (time.perf_counter(), time.process_time())
-        self._collected = COLLECTIONS.seconds
+        self._collected = self._collected_at_lap = COLLECTIONS.seconds
 
     def collector(self) -> float:
-        """CPU seconds of garbage collections since the clock started."""
-        return COLLECTIONS.seconds - self._collected
+        """CPU seconds of garbage collections between the start and the last lap."""
+        return self._collected_at_lap - self._collected
 
     def lap(self, name: str) -> None:
         now = (time.perf_counter(), time.process_time())
         self.stages[name] = (now[0] - self._start[0], now[1] - self._start[1])
         self._start = now
+        self._collected_at_lap = COLLECTIONS.seconds
 
     def total(self) -> tuple[float, float]:
         return (sum(w for w, _ in self.stages.values()),
