@@ -31,7 +31,8 @@ class SolverOptions:
         and the route from the model's size, stiffness and structure (see
         `bondsim.simulate.choice`); or ``RK45``, ``RK23``, ``DOP853``, ``Radau``, ``BDF``,
         ``LSODA`` (scipy), ``CVODE``, ``IDA`` (SUNDIALS, the ``[dae]`` extra). None is the
-        same as ``"auto"``. Runs that cannot choose (hybrid runs) read ``"auto"`` as
+        same as ``"auto"``. Hybrid runs choose for each mode's stretch as `simulate`
+        does on the Python route; `resolved` reads ``"auto"`` as
         `bondsim.config.METHOD_ODE` for explicit state equations and
         `bondsim.config.METHOD_DAE` for models that keep algebraic variables.
     rtol, atol : float
@@ -86,7 +87,8 @@ max_steps=500000)
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise TypeError(f"{name} must be a number, got {value!r}")
             if math.isnan(value) or value <= 0 or (math.isinf(value) and name != "max_step"):
-                raise ModelError(f"{name} must be a positive finite number, got {value!r}")
+                finite = "" if name == "max_step" else " finite"
+                raise ModelError(f"{name} must be a positive{finite} number, got {value!r}")
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int):
             raise TypeError(f"max_steps must be an integer, got {self.max_steps!r}")
         if self.max_steps <= 0:
