@@ -186,7 +186,11 @@ def symbols_in(exprs: Iterable[Any]) -> set[sympy.Symbol]:
         elif expr.__class__ in _PLAIN:
             if id(expr) not in seen:  # the objects are alive: held by `exprs`
                 seen.add(id(expr))
-                stack.extend(expr.args)
+                for arg in expr.args:  # leaves read here, not pushed: most arguments
+                    if arg.is_Symbol:
+                        free.add(arg)
+                    elif arg.args:
+                        stack.append(arg)
         elif expr.is_Symbol:
             free.add(expr)
         elif expr.args:
@@ -234,7 +238,11 @@ def symbols_checked(exprs: Iterable[sympy.Basic], atoms: Iterable[sympy.Basic]
             if node.__class__ in _PLAIN:
                 if id(node) not in seen:  # the objects are alive: held by `exprs`
                     seen.add(id(node))
-                    stack.extend(node.args)
+                    for arg in node.args:  # leaves read here, not pushed
+                        if arg.is_Symbol:
+                            free.add(arg)
+                        elif arg.args or arg in refused:
+                            stack.append(arg)
             elif node.is_Symbol:
                 free.add(node)
             elif node.args:
