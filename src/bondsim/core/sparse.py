@@ -46,7 +46,8 @@ def frozen_sparse(rows: int, cols: int, entries: dict) -> sympy.ImmutableSparseM
     ----------
     rows, cols : int
     entries : dict
-        ``(i, j) -> value`` (sympy expressions or numbers); zeros are dropped.
+        ``(i, j) -> value`` (sympy expressions or numbers); zeros (0 and 0.0) are dropped,
+        as sympy drops them.
 
     Returns
     -------
