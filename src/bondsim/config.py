@@ -18,6 +18,7 @@ GRID_POINTS = 1001  # output points when a time argument is a number T (the inte
 MODEL_T_END = 10.0  # end time of a model file (and the CLI) without [simulation] t_end
 MAX_OUTPUT_POINTS = 10_000_000  # output points x variables a result may hold
 MAX_EVENTS = 10_000  # event occurrences before a run stops
+ZENO_OCCURRENCES = 12  # occurrences of one event before its accumulation is looked for
 CHATTER_SWITCHES = 10  # switches in a row, each at once after the last, that make a sliding mode
 PIVOT_FAILURE_NEAR = 1e-2  # ... and this close where the solver fails: the failure is the pivot's
 CHATTER_GAP = 1e-9  # "at once": within this fraction of the run's span

@@ -284,9 +284,9 @@ def test_a_reset_changed_between_runs_is_the_one_applied():
     reset = {"p_m": "-0.8*p_m"}
     impact = bs.Event("q_h", direction=-1, reset=reset, name="impact")
     system = ball()
-    first = system.simulate(1.5, x0={"q_h": 1.0}, params=PARAMS, events=[impact])
-    reset["p_m"] = "-0.5*p_m"
-    second = system.simulate(1.5, x0={"q_h": 1.0}, params=PARAMS, events=[impact])
+    first = system.simulate(1.3, x0={"q_h": 1.0}, params=PARAMS, events=[impact])
+    reset["p_m"] = "-0.5*p_m"  # the impacts accumulate at 3 sqrt(2/g) = 1.35
+    second = system.simulate(1.3, x0={"q_h": 1.0}, params=PARAMS, events=[impact])
     drop = math.sqrt(2 / 9.81)
     assert first.events[1].t == pytest.approx(drop * (1 + 2 * 0.8), abs=1e-6)
     assert second.events[1].t == pytest.approx(drop * (1 + 2 * 0.5), abs=1e-6)

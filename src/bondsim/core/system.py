@@ -505,8 +505,8 @@ class System:
         Parameters
         ----------
         t : float or array
-            A number ``T``: the interval [0, T] on the default output grid; an array: exactly
-            those output times.
+            A number ``T``: the interval [0, T] on the default output grid; an array: those
+            output times (a run with events adds each event's instant).
         **kwargs
             ``x0``, ``inputs``, ``params``, ``options`` (`SolverOptions`) or ``method``,
             ``rtol``, ``atol``, ``max_step``, ``events``, ``z0``, ``backend``: the keywords of

@@ -12,7 +12,7 @@ from ..core.errors import ModelError
 from ..core.expressions import as_expression, parse_expression
 from ..core.system import System
 
-__all__ = ["Event", "EventRecord", "compile_events"]
+__all__ = ["Event", "EventRecord", "compile_events", "accumulation"]
 
 
 @dataclass(frozen=True)
@@ -190,3 +190,62 @@ def compile_events(events, system: System, compiled) -> list[tuple[Event, Callab
 
         out.append((event, condition, reset))
     return out
+
+
+def accumulation(records: list, t_end: float) -> tuple[float, str] | None:
+    """Where a run went past an accumulation of events (Zeno behaviour), or None.
+
+    An event whose occurrences come closer and closer (a ball bouncing with restitution
+    ``e``: each spacing ``e`` times the one before) occurs infinitely often before a limit
+    ``t*``; a solver loses such occurrences once their spacing falls below its resolution,
+    and a run that goes on past ``t*`` is wrong after it (the ball falls through the floor).
+    Looked for when the last `config.ZENO_OCCURRENCES` occurrences of one event have each
+    spacing at most 0.95 of the one before: with ``r`` the largest such ratio, ``t*`` is at
+    most ``t_last + d_last r / (1 - r)``.
+
+    Parameters
+    ----------
+    records : list of EventRecord
+        The run's event occurrences, in time order.
+    t_end : float
+        The end of the run.
+
+    Returns
+    -------
+    (float, str) or None
+        The last trustworthy time (the last occurrence) and the message.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bounce = Event("h", direction=-1, name="impact")
+    >>> times = np.cumsum(0.8 ** np.arange(30))  # the limit is 5
+    >>> records = [EventRecord(bounce, t, np.zeros(2)) for t in times]
+    >>> accumulation(records, 5.0) is None, accumulation(records, 10.0)[0] == times[-1]
+    (True, True)
+    """
+    from .. import config
+
+    by_event: dict[int, list] = {}
+    for record in records:
+        by_event.setdefault(id(getattr(record, "event", record[0])), []).append(record)
+    for found in by_event.values():
+        if len(found) < config.ZENO_OCCURRENCES:
+            continue
+        times = [record.t for record in found[-config.ZENO_OCCURRENCES:]]
+        gaps = [b - a for a, b in zip(times, times[1:])]
+        if min(gaps) <= 0:
+            continue
+        r = max(b / a for a, b in zip(gaps, gaps[1:]))
+        if r > 0.95:
+            continue
+        limit = times[-1] + gaps[-1] * r / (1 - r)
+        if t_end <= limit + 10 * gaps[-1]:
+            continue
+        label = found[-1][0]
+        return times[-1], (
+            f"event {label!r} accumulates at t = {limit:.6g} (Zeno behaviour: {len(found)} "
+            f"occurrences, each spacing at most {r:.3g} of the one before) and the run cannot "
+            "go past it; the result ends at its last occurrence: make the event terminal "
+            "there, or switch to a resting mode (a HybridSystem)")
+    return None

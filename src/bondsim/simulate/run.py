@@ -17,7 +17,7 @@ from ..core.expressions import as_expression
 from ..core.structure import state_pivots
 from ..core.system import System
 from .compiled import CompiledSystem, NewtonODE, compile_system
-from .events import EventRecord, compile_events
+from .events import EventRecord, accumulation, compile_events
 from .options import AUTO, METHODS, SolverOptions
 from .response import SolverStats, time_grid
 from .result import SimResult
@@ -109,7 +109,9 @@ def simulate(
     system : System
     t : float or array_like
         A number ``T``: the interval [0, T] on `bondsim.config.GRID_POINTS` evenly spaced
-        output times; an array: exactly those output times (at least two, increasing).
+        output times; an array: those output times (at least two, increasing). A run with
+        events also holds each event's instant (the state just before its reset; the
+        asked times are ``np.isin(res.t, t)``).
     x0 : mapping or sequence, optional
         Initial states by name, symbol or position; missing ones are zero.
     inputs : mapping or sequence, optional
@@ -184,7 +186,8 @@ def simulate(
     if opts.method == AUTO:
         from .choice import simulate_auto
 
-        return simulate_auto(system, t, x0, inputs, params, events, z0, backend, opts, partial)
+        res = simulate_auto(system, t, x0, inputs, params, events, z0, backend, opts, partial)
+        return _past_accumulation(res, partial) if events else res
     compiled = compile_system(system, backend)
     width = (compiled.n_states + compiled.n_algebraic + compiled.n_inputs
              + len(system.outputs))
@@ -194,8 +197,23 @@ def simulate(
     values = RunValues.resolve(system, params=params, x0=x0, inputs=inputs, z0=z0,
                                compiled=compiled)
     res = _integrate(system, compiled, times, values, opts, events, partial)
-    return replace(res, stats=replace(res.stats, route="python",
-                                      reason=f"method {opts.method!r} was asked for"))
+    res = replace(res, stats=replace(res.stats, route="python",
+                                     reason=f"method {opts.method!r} was asked for"))
+    return _past_accumulation(res, partial) if events else res
+
+
+def _past_accumulation(res: SimResult, partial: bool) -> SimResult:
+    """`res`, or its part up to an accumulation of events that the run went past (a
+    `SimulationError` unless `partial`): see `events.accumulation`."""
+    found = accumulation(res.events, float(res.t[-1])) if res.success else None
+    if found is None:
+        return res
+    last, message = found
+    if not partial:
+        raise SimulationError(message)
+    keep = int(np.searchsorted(res.t, last, side="right"))
+    return replace(res, t=res.t[:keep], x=res.x[:, :keep], u=res.u[:, :keep],
+                   y=res.y[:, :keep], z=res.z[:, :keep], status=-1, message=message)
 
 
 def _consistent_start(compiled: CompiledSystem, t0: float, y: np.ndarray, u, p) -> np.ndarray:
