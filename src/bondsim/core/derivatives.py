@@ -14,7 +14,8 @@ import sympy
 
 from .. import config
 
-__all__ = ["derivative", "jacobian", "sparse_matrix", "linear_coefficient"]
+__all__ = ["derivative", "jacobian", "jacobian_entries", "sparse_matrix",
+           "linear_coefficient"]
 
 
 def jacobian(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> sympy.MatrixBase:
@@ -44,23 +45,58 @@ def jacobian(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> sympy.MatrixBa
     [      k, 2*y],
     [sign(x),   0]])
     """
+    return sparse_matrix(len(exprs), len(wrt), jacobian_entries(exprs, wrt))
+
+
+def jacobian_entries(exprs: sympy.Matrix, wrt: Sequence[sympy.Symbol]) -> dict:
+    """The nonzero entries of `jacobian`, ``(i, j) -> value``, row by row.
+
+    Parameters
+    ----------
+    exprs : sympy.Matrix or sequence of sympy.Expr
+    wrt : sequence of sympy.Symbol
+
+    Returns
+    -------
+    dict
+        The entries `jacobian` puts in its matrix (no zero number), in increasing row
+        order: what ``jacobian(exprs, wrt).todok()`` gives, without building the matrix.
+
+    Examples
+    --------
+    >>> x, y, k = sympy.symbols("x y k")
+    >>> sorted(jacobian_entries([k * x + y**2, x - x], [x, y]).items())
+    [((0, 0), k), ((0, 1), 2*y)]
+    """
     columns = {x: j for j, x in enumerate(wrt)}
     entries: dict[tuple[int, int], list] = {}
+    if isinstance(exprs, sympy.MatrixBase):
+        exprs = exprs.flat()  # a column's entries at once, not one __getitem__ each
+    add_terms = sympy.Add.make_args
     for i, expr in enumerate(exprs):
-        for term in sympy.Add.make_args(expr):
+        for term in add_terms(expr):
             linear = _linear_term(term, columns)
+            if linear is _FREE:
+                continue
             if linear is not None:  # most terms of a model: read the coefficient
                 x, d = linear
-                entries.setdefault((i, columns[x]), []).append(d)
+                key = (i, columns[x])
+                if key in entries:
+                    entries[key].append(d)
+                else:
+                    entries[key] = [d]
                 continue
             for x in term.free_symbols & columns.keys():
                 coeff, rest = term.as_independent(x, as_Add=False)
                 d = coeff if rest == x else _real_diff(term, x)
                 if d != 0:
                     entries.setdefault((i, columns[x]), []).append(d)
-    total = {key: terms[0] if len(terms) == 1 else sympy.Add(*terms)
-             for key, terms in entries.items()}
-    return sparse_matrix(len(exprs), len(wrt), {k: v for k, v in total.items() if v != 0})
+    out = {}
+    for key, terms in entries.items():
+        value = terms[0] if len(terms) == 1 else sympy.Add(*terms)
+        if not (value.is_Number and not value):  # what a sparse matrix drops: 0 and 0.0
+            out[key] = value
+    return out
 
 
 def linear_coefficient(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr | None:
@@ -84,19 +120,29 @@ def linear_coefficient(expr: sympy.Expr, x: sympy.Symbol) -> sympy.Expr | None:
     (-1/C, None, 1)
     """
     linear = _linear_term(expr, {x: 0})
-    return None if linear is None else linear[1]
+    return None if linear is None or linear is _FREE else linear[1]
+
+
+_FREE = ("free",)  # what `_linear_term` answers for a term that holds no variable
 
 
 def _linear_term(term: sympy.Expr, columns) -> tuple[sympy.Symbol, sympy.Expr] | None:
-    """``(x, c)`` when `term` is ``c*x`` for one of `columns` and `c` holds none of them.
+    """``(x, c)`` when `term` is ``c*x`` for one of `columns` and `c` holds none of them;
+    `_FREE` when the term holds none of them (its derivatives are zero); else None.
 
     Reads the factors of a product instead of `as_independent`: removing one factor from a
     canonical product leaves the canonical product of the others, so `c` is the expression
-    sympy would build.
+    sympy would build. A factor that is a number, a symbol or a power of a symbol is read
+    without a free-symbol scan, so a term free of the variables (most terms of a model, for
+    the Jacobian in the inputs) costs no walk either.
     """
     if term in columns:
         return term, sympy.S.One
     if not term.is_Mul:
+        if term.is_Symbol or term.is_Number:
+            return _FREE
+        if term.is_Pow and term.base.is_Symbol and term.exp.is_Number:
+            return None if term.base in columns else _FREE
         return None
     factors = term.args
     found = None
@@ -113,7 +159,7 @@ def _linear_term(term: sympy.Expr, columns) -> tuple[sympy.Symbol, sympy.Expr] |
         elif any(s in columns for s in factor.free_symbols):
             return None
     if found is None:
-        return None
+        return _FREE
     rest = factors[:found] + factors[found + 1:]
     coeff = rest[0] if len(rest) == 1 else sympy.Mul._from_args(rest, term.is_commutative)
     return factors[found], coeff

@@ -27,7 +27,15 @@ def _node_count(expr: sympy.Basic, memo: dict) -> float:
         return 1
     count = memo.get(id(expr))  # the objects are alive: held by the matrix's entries
     if count is None:
-        count = memo[id(expr)] = 1 + sum(_node_count(a, memo) for a in args)
+        count = 1
+        for arg in args:  # leaves counted here: most arguments of a model's entries
+            if arg.is_Float:
+                count += 0.5
+            elif arg.args:
+                count += _node_count(arg, memo)
+            else:
+                count += 1
+        memo[id(expr)] = count
     return count
 
 
@@ -38,7 +46,8 @@ def frozen_sparse(rows: int, cols: int, entries: dict) -> sympy.ImmutableSparseM
     ----------
     rows, cols : int
     entries : dict
-        ``(i, j) -> value`` (sympy expressions or numbers); zeros are dropped.
+        ``(i, j) -> value`` (sympy expressions or numbers); zeros (0 and 0.0) are dropped,
+        as sympy drops them.
 
     Returns
     -------
@@ -54,25 +63,51 @@ def frozen_sparse(rows: int, cols: int, entries: dict) -> sympy.ImmutableSparseM
     (True, {(0, 1): a, (1, 0): 2})
     """
     cls = sympy.ImmutableSparseMatrix
-    smat = {}
+    integer, basic_new, pair = sympy.Integer, sympy.Basic.__new__, sympy.Tuple
+    smat: dict = {}
+    dod: dict = {}  # what cls._smat_to_DomainMatrix builds from smat, without its second scan
+    types = set()
     for (i, j), value in entries.items():
-        value = as_expression(value)
-        if value != 0:
-            smat[int(i), int(j)] = value
-    rep = cls._smat_to_DomainMatrix(rows, cols, smat)
-    items = [
-        sympy.Basic.__new__(sympy.Tuple, sympy.Basic.__new__(
-            sympy.Tuple, sympy.Integer(i), sympy.Integer(j)), value)
-        for (i, j), value in smat.items()
-    ]
+        if not isinstance(value, sympy.Basic):
+            value = as_expression(value)
+        if value.is_Number and not value:  # what sympy drops: 0 and 0.0
+            continue
+        i, j = int(i), int(j)
+        smat[i, j] = value
+        types.add(value.__class__)
+        row = dod.get(i)
+        if row is None:
+            dod[i] = {j: value}
+        else:
+            row[j] = value
+    rep = cls._dod_to_DomainMatrix(rows, cols, dod, types)
+    indices: dict[int, sympy.Integer] = {}
+    keys, items = [], []
+    for (i, j), value in smat.items():
+        for k in (i, j):
+            if k not in indices:
+                indices[k] = integer(k)
+        key = basic_new(pair, indices[i], indices[j])
+        keys.append(key)
+        items.append(basic_new(pair, key, value))
+    # the node count of the item Tuple(Tuple(i, j), value) is 4 + the value's, so the items
+    # go in the order of (count, position): by position first (a sort that runs in linear
+    # time on entries given row by row), then grouped by count, keeping that order
+    positions = list(smat)
+    by_position = sorted(range(len(positions)), key=positions.__getitem__)
     memo: dict[int, float] = {}
-    # the node count of the item Tuple(Tuple(i, j), value) is 4 + the value's
-    keyed = sorted(((4 + _node_count(value, memo), position, item)
-                    for (position, value), item in zip(smat.items(), items)),
-                   key=lambda k: k[:2])
-    table = sympy.Basic.__new__(sympy.Dict, *(item for _, _, item in keyed))
+    values = list(smat.values())
+    groups: dict[float, list] = {}
+    for k in by_position:
+        count = _node_count(values[k], memo)
+        group = groups.get(count)
+        if group is None:
+            groups[count] = [items[k]]
+        else:
+            group.append(items[k])
+    table = basic_new(sympy.Dict, *(item for count in sorted(groups) for item in groups[count]))
     table.elements = frozenset(items)
-    table._dict = dict(items)
-    matrix = sympy.Basic.__new__(cls, sympy.Integer(rows), sympy.Integer(cols), table)
+    table._dict = dict(zip(keys, values))
+    matrix = basic_new(cls, integer(rows), integer(cols), table)
     matrix._rows, matrix._cols, matrix._rep = rows, cols, rep
     return matrix
