@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 import math
 import numbers
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -117,6 +118,9 @@ def _backend(module: str):
     (`System.simulate`, `System.equilibrium`, the analyses of `LinearSystem`) delegate here,
     so that ``import bondsim.core`` loads no back end and imports stay one-way.
     """
+    found = sys.modules.get(f"bondsim.{module}")  # a repeated call: no import machinery
+    if found is not None and module.partition(".")[0] in _BACKENDS:
+        return found
     if module.partition(".")[0] not in _BACKENDS:
         raise ValueError(f"{module!r} is not a back end of bondsim")
     return importlib.import_module(f"bondsim.{module}")
