@@ -221,7 +221,7 @@ def accumulation(records: list, t_end: float) -> tuple[float, str] | None:
     >>> bounce = Event("h", direction=-1, name="impact")
     >>> times = np.cumsum(0.8 ** np.arange(30))  # the limit is 5
     >>> records = [EventRecord(bounce, t, np.zeros(2)) for t in times]
-    >>> accumulation(records, 5.0) is None, accumulation(records, 10.0)[0] == times[-1]
+    >>> accumulation(records, 5.0) is None, bool(accumulation(records, 10.0)[0] == times[-1])
     (True, True)
     """
     from .. import config
