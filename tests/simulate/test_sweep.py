@@ -48,6 +48,38 @@ def test_dask_local_cluster(rc):
                                             charge({"R1": 2, "C1": 1})], rtol=1e-5)
 
 
+def test_a_system_swept_again_on_a_client_is_shipped_once(rc):
+    """The scattered (System, code) pair is kept per System, client and code: a second
+    sweep reuses it (the inputs travel with the runs), another System ships its own, and
+    every table stays right (the closed form of the RC charge)."""
+    distributed = pytest.importorskip("distributed")
+    from bondsim.simulate import sweep as sweep_module
+
+    space = {"R1": [1.0, 2.0], "C1": [1.0]}
+    expected = [charge({"R1": 1, "C1": 1}), charge({"R1": 2, "C1": 1})]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        first = bs.sweep(rc, space, 2.0, {"q": "final(q_C1)"}, inputs={"E": 1.0},
+                         client=client, progress=False)
+        [(future, _)] = sweep_module._SCATTERED[rc].values()
+        second = bs.sweep(rc, space, 2.0, {"q": "final(q_C1)"}, inputs={"E": 1.0},
+                          client=client, progress=False)
+        assert [f for f, _ in sweep_module._SCATTERED[rc].values()] == [future]
+        doubled = bs.sweep(rc, space, 2.0, {"q": "final(q_C1)"}, inputs={"E": 2.0},
+                           client=client, progress=False)
+        assert [f for f, _ in sweep_module._SCATTERED[rc].values()] == [future]
+        other = rc.replace(params={"C1": 0.5})
+        halved = bs.sweep(other, {"R1": [1.0, 2.0]}, 2.0, {"q": "final(q_C1)"},
+                          inputs={"E": 1.0}, client=client, progress=False)
+        assert [f for f, _ in sweep_module._SCATTERED[other].values()] != [future]
+    np.testing.assert_array_equal(first["q"], second["q"])
+    np.testing.assert_allclose(first["q"], expected, rtol=1e-5)
+    np.testing.assert_allclose(doubled["q"], 2 * np.array(expected), rtol=1e-5)
+    np.testing.assert_allclose(halved["q"], [0.5 * charge({"R1": 1, "C1": 0.5}),
+                                             0.5 * charge({"R1": 2, "C1": 0.5})], rtol=1e-5)
+
+
 def test_bad_sweep_arguments(rc):
     with pytest.raises(bs.ModelError, match="unknown parameter 'L'"):
         bs.sweep(rc, {"L": [1]}, 1.0)

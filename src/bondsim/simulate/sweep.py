@@ -6,6 +6,7 @@ import itertools
 import os
 import re
 import sys
+import weakref
 from collections.abc import Callable, Mapping
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -193,6 +194,34 @@ def _run(params: dict, system: System | None = None, options: dict | None = None
     return row
 
 
+# The (System, compiled code) pair scattered to a cluster, per System and client, kept while
+# the System lives: a System swept again on the same client finds its pair, and its
+# translation already warm, on the workers (no second shipping, no second set-up there).
+_SCATTERED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _scattered(client: Any, system: System, shipped: tuple) -> Any:
+    """The future of the scattered ``(system, shipped)`` pair on `client`'s workers."""
+    kind, signals, code = shipped
+    try:
+        key: Any = (client.id, kind, id(code), tuple(signals or ()))
+        hash(key)
+    except TypeError:  # a signal holding something unhashable: shipped every time
+        key = None
+    kept = _SCATTERED.setdefault(system, {})
+    found = kept.get(key) if key is not None else None
+    if found is not None and found[1] is code and found[0].status == "finished":
+        return found[0]
+    # under a key of its own (hash=False): a key derived from the content would be shared
+    # with an earlier sweep's, whose release could drop it from the workers
+    [future] = client.scatter([(system, shipped)], broadcast=True, hash=False)
+    if key is not None:
+        if len(kept) >= 4:
+            kept.pop(next(iter(kept)))
+        kept[key] = (future, code)  # the code held too: its id stays its own
+    return future
+
+
 def _run_chunk(chunk: list, pair: tuple, options: dict, metrics: dict) -> list:
     """`_run` over a chunk of runs on a Dask worker, from the scattered (System, compiled
     code) pair."""
@@ -200,7 +229,26 @@ def _run_chunk(chunk: list, pair: tuple, options: dict, metrics: dict) -> list:
     if _WORKER.get("pair") is not pair:  # once per pair and worker
         _register(system, shipped)
         _WORKER["pair"] = pair
+        _keep_arrays_off_mmap()
     return [_run(params, system, options, metrics) for params in chunk]
+
+
+def _keep_arrays_off_mmap() -> None:
+    """On a Dask worker: glibc's allocator back to serving arrays of up to 4 MiB from its heap.
+
+    Dask's nanny starts workers with ``MALLOC_TRIM_THRESHOLD_`` set, and setting it fixes
+    glibc's mmap threshold at 128 KiB, so each run's output (1,001 times x 32 states is 256
+    KiB) is mapped and unmapped anew, its pages faulted in every run: 5-8 % of a short run
+    (`benchmarks/README.md`, sweeps). The trim threshold Dask asks for is kept."""
+    if not os.environ.get("MALLOC_TRIM_THRESHOLD_") or not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        libc.mallopt(-3, 4 * 2**20)  # M_MMAP_THRESHOLD
+    except (OSError, AttributeError):
+        pass  # not glibc: nothing to tune
 
 
 def _progress(done: int, total: int, show: bool) -> None:
@@ -287,7 +335,7 @@ def sweep(
         # the code registers itself for that System there
         # the pair under a key of its own (hash=False): a key derived from its content would
         # be shared with an earlier sweep's, whose release could drop it from the workers
-        [future] = client.scatter([(system, shipped[3])], broadcast=True, hash=False)
+        future = _scattered(client, system, shipped[3])
         workers = max(len(client.scheduler_info().get("workers", {})), 1)
         # a few chunks a worker: one task a run costs the scheduler more than a short run
         size = max(1, -(-len(runs) // (4 * workers)))
