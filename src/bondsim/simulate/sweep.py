@@ -347,8 +347,9 @@ def sweep(
         order = {f.key: i for i, f in enumerate(futures)}
         results: list = [None] * len(chunks)
         done_runs = 0
-        for done in as_completed(futures):
-            results[order[done.key]] = done.result()
+        # the results come with the completions (no round trip per future for each)
+        for done, result in as_completed(futures, with_results=True):
+            results[order[done.key]] = result
             done_runs += len(chunks[order[done.key]])
             _progress(done_runs, len(runs), show)
         rows = [row for chunk in results for row in chunk]
