@@ -337,8 +337,10 @@ def sweep(
         # be shared with an earlier sweep's, whose release could drop it from the workers
         future = _scattered(client, system, shipped[3])
         workers = max(len(client.scheduler_info().get("workers", {})), 1)
-        # a few chunks a worker: one task a run costs the scheduler more than a short run
-        size = max(1, -(-len(runs) // (4 * workers)))
+        # two chunks a worker (work stealing evens them out): one task a run costs the
+        # scheduler more than a short run, and each task is a round trip (4 a worker: 0.89x
+        # the local processes' throughput, 2: 0.93-0.98x; benchmarks/README.md)
+        size = max(1, -(-len(runs) // (2 * workers)))
         chunks = [runs[i:i + size] for i in range(0, len(runs), size)]
         futures = client.map(_run_chunk, chunks, pair=future, options=options,
                              metrics=metric_fns, pure=False)
@@ -359,8 +361,8 @@ def sweep(
             _progress(k, len(runs), show)
     else:
         workers = processes or os.cpu_count() or 1
-        # a few chunks a worker: each task is a round trip through the parent's queues
-        chunk = max(1, -(-len(runs) // (4 * workers)))
+        # two chunks a worker: each task is a round trip through the parent's queues
+        chunk = max(1, -(-len(runs) // (2 * workers)))
         with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
                                  initargs=shipped) as pool:
             for k, row in enumerate(pool.map(_run, runs, chunksize=chunk), start=1):
