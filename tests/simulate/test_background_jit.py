@@ -65,9 +65,11 @@ def group_is_gone(group, within=5.0):
     return False
 
 
+NEEDS_GCC = "the background compilation needs a C compiler: .ci/run installs gcc"
+
+
 def test_runs_do_not_wait_for_the_compiler(tmp_path, monkeypatch):
-    if casadi_route._compiler() is None:
-        pytest.skip("no C compiler")
+    assert casadi_route._compiler() is not None, NEEDS_GCC
     script, gate = gated_compiler(tmp_path)
     monkeypatch.setattr(casadi_route, "_compiler", lambda: script)
     system = duffing()
@@ -139,8 +141,7 @@ def test_runs_without_compilation_never_start_the_compiler():
 
 def test_nothing_is_left_behind_at_exit(tmp_path):
     """A process that exits while its compiler runs stops it and removes its files."""
-    if casadi_route._compiler() is None:
-        pytest.skip("no C compiler")
+    assert casadi_route._compiler() is not None, NEEDS_GCC
     script, _ = gated_compiler(tmp_path)  # never opened: the compiler runs until stopped
     program = textwrap.dedent(f"""
         import sympy as sp
@@ -191,8 +192,7 @@ def test_the_source_holds_the_dae_once():
 
 
 def test_a_forked_child_leaves_its_parents_compiler_alone(tmp_path, monkeypatch):
-    if casadi_route._compiler() is None or not hasattr(os, "fork"):
-        pytest.skip("no C compiler or no fork")
+    assert casadi_route._compiler() is not None, NEEDS_GCC
     script, gate = gated_compiler(tmp_path)
     monkeypatch.setattr(casadi_route, "_compiler", lambda: script)
     system = duffing()

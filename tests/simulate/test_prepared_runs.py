@@ -258,8 +258,8 @@ def test_a_bound_compiled_integrator_is_left_inside_without_compilation(monkeypa
     system.simulate(1.0, **args)  # starts the compiler
     wait_for_compilations()
     compiled = system.simulate(1.0, **args)  # loads the compiled integrator, and binds it
-    if "virtual machine" in compiled.stats["reason"]:  # no C compiler here
-        pytest.skip(f"not compiled: {compiled.stats['reason']}")
+    # a C compiler is part of the test environment (.ci/run installs gcc)
+    assert "virtual machine" not in compiled.stats["reason"], compiled.stats["reason"]
     assert not bound_runs
     again = system.simulate(1.0, **args)
     assert len(bound_runs) == 1 and again.stats["reason"] == compiled.stats["reason"]
