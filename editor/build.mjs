@@ -1,5 +1,5 @@
 // Build the page of `bondsim edit`: bundle src/ with esbuild into the Python package's
-// static folder, copy the HTML and CSS, and vendor KaTeX's stylesheet and fonts from npm.
+// static folder and copy the HTML and CSS (mathematics is MathML, laid out by the browser).
 // The output is committed, so `pip install bondsim` needs no Node.
 //   node build.mjs          write the files
 //   node build.mjs --check  exit 1 when the committed files differ from a fresh build
@@ -11,7 +11,6 @@ import * as esbuild from "esbuild";
 
 const here = dirname(fileURLToPath(import.meta.url));
 const out = join(here, "..", "src", "bondsim", "edit", "static");
-const katex = join(here, "node_modules", "katex");
 
 function files(folder) {
   return readdirSync(folder).flatMap((name) => {
@@ -47,14 +46,6 @@ async function build() {
   });
   const outputs = { "editor.js": result.outputFiles[0].contents };
   for (const name of ["index.html", "style.css"]) outputs[name] = readFileSync(join(here, "src", name));
-  const vendor = join(katex, "dist");
-  outputs["vendor/katex/katex.min.css"] = readFileSync(join(vendor, "katex.min.css"));
-  outputs["vendor/katex/LICENSE"] = readFileSync(join(katex, "LICENSE"));
-  const version = JSON.parse(readFileSync(join(katex, "package.json"))).version;
-  outputs["vendor/katex/README.txt"] = Buffer.from(`KaTeX ${version} (MIT, https://katex.org) from npm: its stylesheet and woff2 fonts here; its script is bundled into editor.js.\n`);
-  for (const font of readdirSync(join(vendor, "fonts")).filter((f) => f.endsWith(".woff2"))) {
-    outputs[`vendor/katex/fonts/${font}`] = readFileSync(join(vendor, "fonts", font));
-  }
   return outputs;
 }
 

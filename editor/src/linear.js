@@ -1,29 +1,27 @@
 // The linearized model as the page shows it: A, B, C, D, the poles and the transfer
-// functions, typeset (LaTeX for KaTeX) and as plain text.
-const num = (v) => {
-  if (v === 0) return "0";
-  const text = Number(v.toPrecision(4)).toString();
-  return text.includes("e") ? text.replace(/e\+?(-?)(\d+)/, (_, sign, exp) => ` \\cdot 10^{${sign}${exp}}`) : text;
-};
+// functions, typeset (MathML elements) and as plain text.
+import { display, fromServer, matrix, mi, mn, mo, mtext, m, symbol } from "./math.js";
 
-function matrix(rows) {
-  if (!rows.length || !rows[0].length) return "[\\,]";
-  return `\\begin{bmatrix}${rows.map((r) => r.map(num).join(" & ")).join(" \\\\ ")}\\end{bmatrix}`;
-}
+const pole = ([re, im]) => (im
+  ? m("mrow", mn(re), mo(im < 0 ? "-" : "+"), mn(Math.abs(im)), mi("j")) : mn(re));
 
-const pole = ([re, im]) => (im ? `${num(re)} ${im < 0 ? "-" : "+"} ${num(Math.abs(im))}\\,j` : num(re));
-const symbol = (name) => name.replace(/_(\w+)/, "_{$1}");
-
-export function linearLatex(out) {
+// [what, <math> element] for each formula of the panel.
+export function linearMath(out) {
   const items = [];
-  const names = (list) => `\\begin{bmatrix}${list.map(symbol).join(" \\\\ ")}\\end{bmatrix}`;
-  if (out.states.length) items.push(["x", `x = ${names(out.states)}`]);
-  for (const key of ["A", "B", "C", "D"]) items.push([key, `${key} = ${matrix(out[key])}`]);
-  items.push(["poles", out.poles.length ? `\\text{poles: } ${out.poles.map(pole).join(",\\; ")}`
-    : "\\text{no poles}"]);
+  const names = (list) => matrix(list.map((name) => [symbol(name)]));
+  if (out.states.length) items.push(["x", display(mi("x"), mo("="), names(out.states))]);
+  for (const key of ["A", "B", "C", "D"]) {
+    items.push([key, display(mi(key), mo("="), matrix(out[key].map((row) => row.map(mn))))]);
+  }
+  const poles = out.poles.flatMap((p, k) => (k ? [mo(","), pole(p)] : [pole(p)]));
+  items.push(["poles", out.poles.length ? display(mtext("poles: "), ...poles)
+    : display(mtext("no poles"))]);
   for (const [pair, tf] of Object.entries(out.transfer)) {
     const [y, u] = pair.split("/");
-    items.push([`G ${pair}`, `\\frac{${symbol(y)}(s)}{${symbol(u)}(s)} = ${tf.latex}`]);
+    const ratio = m("mfrac", m("mrow", symbol(y), mo("("), mi("s"), mo(")")),
+      m("mrow", symbol(u), mo("("), mi("s"), mo(")")));
+    const value = fromServer(tf.mathml);
+    items.push([`G ${pair}`, display(ratio, mo("="), ...value.childNodes)]);
   }
   return items;
 }

@@ -1,11 +1,11 @@
 // bondsim edit: the page. ES modules bundled by esbuild (editor/build.mjs) and SVG; the
 // server does all modelling work.
-import katex from "katex";
 import { call } from "./api.js";
 import { History } from "./history.js";
 import { plot, csv } from "./plot.js";
 import { BLOCKS, SENSORS, NUMBERED, HINTS, entryOf, paletteEntries } from "./kinds.js";
-import { linearText, linearLatex } from "./linear.js";
+import { linearText, linearMath } from "./linear.js";
+import { fromServer } from "./math.js";
 import { MATRIX_KEYS, readMatrix, writeMatrix } from "./matrix.js";
 
 const NS = "http://www.w3.org/2000/svg";
@@ -382,14 +382,14 @@ async function analyse() {
     render();
     drawn(version, "equations");
   }
-  showEquations(out.ok ? out.latex : "");
+  showEquations(out.ok ? out.mathml : "");
   state.analysed = version;
   modelPanels();
 }
 
-function showEquations(latex) {
+function showEquations(mathml) {
   const box = $("equations");
-  if (latex) katex.render(latex, box, { displayMode: true, throwOnError: false });
+  if (mathml) box.replaceChildren(fromServer(mathml));
   else box.textContent = "";
 }
 
@@ -808,11 +808,11 @@ function wire() {
       const text = document.createElement("pre");
       text.className = "linear-text";
       text.textContent = linearText(out);
-      for (const [what, latex] of linearLatex(out)) {
+      for (const [what, math] of linearMath(out)) {
         const item = document.createElement("div");
         item.className = "math";
         item.dataset.math = what;
-        katex.render(latex, item, { displayMode: true, throwOnError: false });
+        item.append(math);
         box.appendChild(item);
       }
       const details = document.createElement("details");

@@ -134,9 +134,10 @@ def test_build_simulate_save_reopen(server, browser, tmp_path):
                for g in browser.find_elements(By.CSS_SELECTOR, "#bonds [data-bond]")}
     assert strokes == {0: "head", 1: "head", 2: "tail", 3: "tail"}
     assert analysis["states"] == ["p_I1", "q_C1"]
-    # the state equations, typeset by the vendored KaTeX
+    # the state equations as MathML, laid out by the browser: a row an equation
     equations = browser.find_element(By.ID, "equations")
-    assert equations.find_elements(By.CSS_SELECTOR, ".katex")
+    assert len(equations.find_elements(By.CSS_SELECTOR, "math mtr")) == 2
+    assert equations.find_elements(By.CSS_SELECTOR, "math mfrac msub")
     assert "p_I1" not in equations.text  # typeset, not the LaTeX source
     # reversing a bond is one click on its middle; a second click restores it
     handle = browser.find_element(By.CSS_SELECTOR, "[data-reverse='2']")
@@ -239,8 +240,8 @@ def test_build_simulate_save_reopen(server, browser, tmp_path):
     linear = wait(browser, "document.getElementById('linear').textContent", "the linear model")
     assert "poles:" in linear and "A =" in linear
     typeset = {m.get_attribute("data-math") for m in
-               browser.find_elements(By.CSS_SELECTOR, "#linear .math .katex")
-               and browser.find_elements(By.CSS_SELECTOR, "#linear .math")}
+               browser.find_elements(By.CSS_SELECTOR, "#linear .math")
+               if m.find_elements(By.CSS_SELECTOR, "math")}
     assert {"A", "B", "C", "D", "poles"} <= typeset
     # 7. move an element, save, reopen the file: the drawing comes back as drawn
     ActionChains(browser).click_and_hold(element("C1")).move_by_offset(40, 30).release() \
@@ -469,7 +470,7 @@ def test_a_model_that_is_not_a_bond_graph_opens_in_the_equations_view(server, br
     note = browser.find_element(By.ID, "text-note")
     assert note.is_displayed() and "not a bond graph" in note.text
     assert browser.find_element(By.ID, "model-text").get_attribute("value") == text
-    assert browser.find_elements(By.CSS_SELECTOR, "#equations .katex")
+    assert browser.find_elements(By.CSS_SELECTOR, "#equations math mtr")
     assert not browser.find_element(By.ID, "export-svg").is_enabled()
     # edit the text: a stiffer Cartesian spring, applied and linearized
     stiffer = text.replace("K = { value = 50.0", "K = { value = 200.0", 1)

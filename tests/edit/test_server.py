@@ -51,8 +51,7 @@ def test_api_without_the_token_is_refused(client, name):
 def test_the_page_and_its_assets_are_served_with_the_token(client):
     page = client.get(f"/{TOKEN}/")
     assert page.status_code == 200 and '<script src="editor.js">' in page.text
-    for asset in ("editor.js", "style.css", "vendor/katex/katex.min.css",
-                  "vendor/katex/fonts/KaTeX_Main-Regular.woff2"):
+    for asset in ("editor.js", "style.css"):
         assert client.get(f"/{TOKEN}/{asset}").status_code == 200, asset
     assert client.get("/wrong/editor.js").status_code == 403
     assert client.get(f"/{TOKEN}/../../pyproject.toml").status_code in (403, 404)
@@ -79,6 +78,10 @@ def test_analysis_gives_the_strokes_of_the_textbook(client):
     assert analysis["strokes"] == {"0": "head", "1": "head", "2": "tail", "3": "tail"}
     assert analysis["states"] == ["p_m", "q_k"] and analysis["derivative"] == []
     assert r"\dot{p}_{m}" in analysis["latex"]
+    # the same equations as MathML, which the page shows (the browser lays it out)
+    assert analysis["mathml"].startswith('<math xmlns="http://www.w3.org/1998/Math/MathML"')
+    assert '<msub><mover accent="true"><mi>p</mi><mo>\u02d9</mo></mover><mi>m</mi></msub>' \
+        in analysis["mathml"]
 
 
 def test_derivative_causality_and_loops_are_reported(client):

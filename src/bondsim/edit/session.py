@@ -29,7 +29,7 @@ from typing import Any
 
 from .. import config
 from ..core.errors import BondsimError, ModelError
-from ..io import Model, graph_text, loads, to_latex
+from ..io import Model, expression_mathml, graph_text, loads, to_latex, to_mathml
 from ..io.bond_list import value_text
 from ..io.writing import toml_value
 from .grouping import flat_end, hierarchy, submodel_ports
@@ -623,7 +623,7 @@ def analyse(document: dict) -> dict:
     -------
     dict
         What `causality` gives, and ``states``, ``inputs``, ``outputs``, ``params`` (name
-        -> value text or None) and ``latex`` (the state equations); or ``ok`` False with
+        -> value text or None), ``latex`` and ``mathml`` (the state equations); or ``ok`` False with
         ``error`` (``message``, ``kind`` and ``element``, the element at fault when the
         message names one).
 
@@ -651,7 +651,7 @@ def analyse(document: dict) -> dict:
                    outputs=[s.name for s in system.outputs],
                    params={s.name: (None if v is None else value_text(v))
                            for s, v in system.params.items()},
-                   latex=to_latex(system, "aligned"))
+                   latex=to_latex(system, "aligned"), mathml=to_mathml(system))
     except BondsimError as error:
         out["error"] = _error(error, document)
     return out
@@ -674,7 +674,7 @@ def linearize(document: dict) -> dict:
     -------
     dict
         ``A``, ``B``, ``C``, ``D`` (lists of rows), ``poles`` (``[re, im]`` pairs),
-        ``transfer`` (``"y/u"`` -> ``text`` and ``latex`` of the transfer function in
+        ``transfer`` (``"y/u"`` -> ``text``, ``latex`` and ``mathml`` of the transfer function in
         ``s``), the names ``states``, ``inputs``, ``outputs``.
 
     Raises
@@ -712,7 +712,8 @@ def linearize(document: dict) -> dict:
 
         G = transfer_function(lin)
         transfer = {f"{y.name}/{u.name}": {"text": sympy.sstr(G[i, j]),
-                                            "latex": sympy.latex(G[i, j])}
+                                            "latex": sympy.latex(G[i, j]),
+                                            "mathml": expression_mathml(G[i, j])}
                     for i, y in enumerate(lin.outputs) for j, u in enumerate(lin.inputs)}
     return {"A": _matrix(lin.A), "B": _matrix(lin.B), "C": _matrix(lin.C), "D": _matrix(lin.D),
             "poles": [[float(p.real), float(p.imag)] for p in poles], "transfer": transfer,

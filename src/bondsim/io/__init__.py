@@ -10,10 +10,10 @@ Examples
 """
 
 from .bond_list import graph_text
-from .latex import to_latex
+from .latex import expression_mathml, to_latex, to_mathml
 from .model import SIMULATION_KEYS, Model
 from .reading import FORMAT_VERSION, load, loads
 from .writing import dumps, save
 
-__all__ = ["Model", "load", "loads", "save", "dumps", "graph_text", "to_latex",
-           "FORMAT_VERSION", "SIMULATION_KEYS"]
+__all__ = ["Model", "load", "loads", "save", "dumps", "graph_text", "to_latex", "to_mathml",
+           "expression_mathml", "FORMAT_VERSION", "SIMULATION_KEYS"]
