@@ -6,7 +6,8 @@ const TAGS = new Set(["math", "mrow", "mi", "mn", "mo", "mtext", "mspace", "msub
   "msubsup", "mfrac", "msqrt", "mroot", "mover", "munder", "munderover", "mtable", "mtr", "mtd",
   "mfenced", "mstyle", "mpadded", "mphantom", "semantics", "annotation"]);
 const ATTRIBUTES = new Set(["xmlns", "display", "accent", "columnalign", "width", "mathvariant",
-  "stretchy", "fence", "separator", "open", "close", "separators", "lspace", "rspace"]);
+  "stretchy", "fence", "separator", "open", "close", "separators", "lspace", "rspace",
+  "displaystyle"]);
 
 // One element, its children elements or text.
 export function m(tag, ...children) {

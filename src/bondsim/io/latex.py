@@ -103,7 +103,8 @@ def to_mathml(system: System) -> str:
     def row(left: str, right: sympy.Basic, note: str = "") -> str:
         tail = f"<mspace width=\"1em\"/><mtext>({note})</mtext>" if note else ""
         return (f"<mtr><mtd>{left}</mtd><mtd><mo>=</mo></mtd>"
-                f"<mtd><mrow>{_presentation(right)}{tail}</mrow></mtd></mtr>")
+                f'<mtd><mstyle displaystyle="true">{_presentation(right)}{tail}</mstyle>'
+                "</mtd></mtr>")
 
     def dotted(x: sympy.Symbol) -> str:
         base, sep, rest = x.name.partition("_")
